@@ -1,0 +1,86 @@
+"""One entry point for every method: ``solve(instance, method, ...)``.
+
+Physical instances are discretized first; the paper's heuristics run in
+continuous time on them (SPEC §5) and their cycles become slotted schedules.
+Every schedule goes through the verifier before a Result reports its fleet.
+The MILP layer is imported only when a MILP method is asked for.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from .bounds import combinatorial_bound
+from .builder import build_cycles
+from .discretize import discretize
+from .errors import InputError
+from .heuristics import cycles as cyc
+from .instance import SlottedInstance
+from .physical import PhysicalInstance
+from .result import Result
+
+HEURISTICS = ("sm", "cle")
+EXACT = ("milp",)
+METHODS = HEURISTICS + EXACT
+
+
+def slotted(instance: SlottedInstance | PhysicalInstance) -> SlottedInstance:
+    return discretize(instance) if isinstance(instance, PhysicalInstance) else instance
+
+
+def proven_bound(instance: SlottedInstance) -> int | None:
+    return combinatorial_bound(instance)
+
+
+def run_cycle_heuristic(method: str, instance: SlottedInstance | PhysicalInstance) -> Result:
+    """SM or CLE: cycles (continuous on physical input), then a verified schedule."""
+    start = time.perf_counter()
+    solution = cyc.run(method, instance)
+    slot_inst = slotted(instance)
+    built = build_cycles(slot_inst, [c.subareas for c in solution.cycles])
+    elapsed = time.perf_counter() - start
+    bound = proven_bound(slot_inst)
+    fleet = built.report.fleet
+    cycles = [
+        {
+            "subareas": list(c.subareas),
+            "spares": c.spares,
+            "slotted_spares": b.spares,
+            "dwell_slots": b.dwell_slots,
+            "coverage_per_subarea": round(c.coverage_per_subarea, 6),
+        }
+        for c, b in zip(solution.cycles, built.cycles)
+    ]
+    extras: dict[str, Any] = {
+        "cycles": cycles,
+        "paper_uavs": solution.paper_uavs,
+        "paper_additional_uavs": solution.paper_uavs - slot_inst.subareas,
+        "setting": "continuous" if isinstance(instance, PhysicalInstance) else "slotted",
+    }
+    if built.notes:
+        extras["notes"] = list(built.notes)
+    return Result(
+        instance=slot_inst.name,
+        method=method,
+        status="feasible" if bound is None or bound < fleet else "optimal",
+        uavs=fleet,
+        subareas=slot_inst.subareas,
+        bound=bound,
+        time_s=elapsed,
+        verified=built.report.ok,
+        schedule=built.schedule,
+        report=built.report,
+        extras=extras,
+    )
+
+
+def solve(instance: SlottedInstance | PhysicalInstance, method: str, **options: Any) -> Result:
+    """Run ``method`` on ``instance``; see the CLI for the options."""
+    if method in HEURISTICS:
+        return run_cycle_heuristic(method, instance)
+    if method == "milp":
+        from .solve import solve_milp  # the solver layer is imported only here
+
+        return solve_milp(slotted(instance), **options)
+    raise InputError("method", method, f"must be one of {', '.join(METHODS)}")

@@ -1,0 +1,236 @@
+"""Schedules (SPEC §3): one action per UAV per slot.
+
+A schedule is stored as three integer arrays, so the verifier and the builders
+work on whole rows at once; the strings of the file format (``"cover:3"``,
+``"move:0>2"``) exist only at the edges.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+SCHEDULE_FORMAT = "uavmilp-schedule/1"
+
+IDLE, CHARGE, COVER, MOVE = 0, 1, 2, 3
+KIND_NAMES = ("idle", "charge", "cover", "move")
+
+
+@dataclass(frozen=True)
+class UavState:
+    """A UAV's state at a slot boundary (periodic mode's ``initial``).
+
+    ``charge_done`` counts charge slots done since the last arrival; None when
+    the UAV is not charging.
+    """
+
+    location: int
+    battery: float
+    charge_done: int | None = None
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Actions of M UAVs over S slots.
+
+    Attributes:
+        kind: (M, S) action kinds: IDLE, CHARGE, COVER or MOVE.
+        src: (M, S) the covered subarea (COVER) or the origin (MOVE); else 0.
+        dst: (M, S) the destination of a MOVE; else 0.
+        instance: name of the instance it was made for.
+        mode: "horizon" or "periodic".
+        initial: periodic mode, one initial state per row.
+        successor: periodic mode, the row each row continues as next period.
+    """
+
+    kind: np.ndarray
+    src: np.ndarray
+    dst: np.ndarray
+    instance: str = "unnamed"
+    mode: str = "horizon"
+    initial: tuple[UavState, ...] | None = None
+    successor: tuple[int, ...] | None = None
+    _fleet: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        kind = np.asarray(self.kind, dtype=np.int8)
+        if kind.ndim != 2:
+            raise InputError("actions", kind.shape, "must be a list of rows")
+        src = np.asarray(self.src, dtype=np.int32).reshape(kind.shape)
+        dst = np.asarray(self.dst, dtype=np.int32).reshape(kind.shape)
+        for a in (kind, src, dst):
+            a.setflags(write=False)
+        object.__setattr__(self, "kind", kind)
+        object.__setattr__(self, "src", src)
+        object.__setattr__(self, "dst", dst)
+        object.__setattr__(self, "_fleet", int(np.any(kind == MOVE, axis=1).sum()))
+
+    @property
+    def rows(self) -> int:
+        return int(self.kind.shape[0])
+
+    @property
+    def slots(self) -> int:
+        return int(self.kind.shape[1])
+
+    @property
+    def fleet(self) -> int:
+        """Rows that move at least once (SPEC §3 rule 7)."""
+        return self._fleet
+
+    def without_unused_rows(self) -> Schedule:
+        """Drop rows that never move (horizon mode only)."""
+        if self.mode != "horizon":
+            return self
+        keep = np.any(self.kind == MOVE, axis=1)
+        return Schedule(self.kind[keep], self.src[keep], self.dst[keep], self.instance, self.mode)
+
+    def action(self, m: int, t: int) -> str:
+        return format_action(int(self.kind[m, t]), int(self.src[m, t]), int(self.dst[m, t]))
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "format": SCHEDULE_FORMAT,
+            "instance": self.instance,
+            "actions": [[self.action(m, t) for t in range(self.slots)] for m in range(self.rows)],
+        }
+        if self.mode == "periodic":
+            out["mode"] = "periodic"
+            out["initial"] = [
+                {"location": s.location, "battery": s.battery, "charge_done": s.charge_done}
+                for s in self.initial or ()
+            ]
+            out["successor"] = list(self.successor or ())
+        return out
+
+
+def format_action(kind: int, src: int, dst: int) -> str:
+    if kind == COVER:
+        return f"cover:{src}"
+    if kind == MOVE:
+        return f"move:{src}>{dst}"
+    return KIND_NAMES[kind]
+
+
+def parse_action(text: Any, where: str) -> tuple[int, int, int]:
+    """Parse one action string of the file format."""
+    if not isinstance(text, str):
+        raise InputError(where, text, "an action must be a string")
+    if text == "idle":
+        return IDLE, 0, 0
+    if text == "charge":
+        return CHARGE, 0, 0
+    head, sep, rest = text.partition(":")
+    try:
+        if sep and head == "cover":
+            j = int(rest)
+            if j >= 1:
+                return COVER, j, 0
+        elif sep and head == "move":
+            i_txt, gt, j_txt = rest.partition(">")
+            i, j = int(i_txt), int(j_txt)
+            if gt and i >= 0 and j >= 0:
+                return MOVE, i, j
+    except ValueError:
+        pass
+    raise InputError(where, text, 'must be "idle", "charge", "cover:j" or "move:i>j"')
+
+
+def schedule_from_dict(data: Any) -> Schedule:
+    """Parse the SPEC §3 schedule mapping."""
+    if not isinstance(data, dict):
+        raise InputError("schedule", data, "must be a JSON object")
+    allowed = {"format", "instance", "actions", "mode", "initial", "successor"}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise InputError(unknown[0], data[unknown[0]], "unknown key")
+    if data.get("format") != SCHEDULE_FORMAT:
+        raise InputError("format", data.get("format"), f'must be "{SCHEDULE_FORMAT}"')
+    rows = data.get("actions")
+    if not isinstance(rows, list) or not all(isinstance(r, list) for r in rows):
+        raise InputError("actions", rows, "must be a list of lists of actions")
+    width = len(rows[0]) if rows else 0
+    for m, r in enumerate(rows):
+        if len(r) != width:
+            raise InputError(f"actions[{m}]", len(r), f"every row needs {width} actions, like row 0")
+    kind = np.zeros((len(rows), width), dtype=np.int8)
+    src = np.zeros((len(rows), width), dtype=np.int32)
+    dst = np.zeros((len(rows), width), dtype=np.int32)
+    for m, r in enumerate(rows):
+        for t, a in enumerate(r):
+            kind[m, t], src[m, t], dst[m, t] = parse_action(a, f"actions[{m}][{t}]")
+    mode = data.get("mode", "horizon")
+    if mode not in ("horizon", "periodic"):
+        raise InputError("mode", mode, 'must be "horizon" or "periodic"')
+    initial = successor = None
+    if mode == "periodic":
+        initial = tuple(_parse_state(s, f"initial[{m}]") for m, s in enumerate(_list(data, "initial", len(rows))))
+        succ = _list(data, "successor", len(rows))
+        if sorted(succ) != list(range(len(rows))) or not all(isinstance(s, int) for s in succ):
+            raise InputError("successor", succ, "must be a permutation of the row indices 0..M-1")
+        successor = tuple(succ)
+    name = data.get("instance", "unnamed")
+    if not isinstance(name, str):
+        raise InputError("instance", name, "must be a string")
+    return Schedule(kind, src, dst, name, mode, initial, successor)
+
+
+def _list(data: dict[str, Any], key: str, n: int) -> list[Any]:
+    value = data.get(key)
+    if not isinstance(value, list) or len(value) != n:
+        raise InputError(key, value, f"periodic schedules need a list of {n} entries, one per row")
+    return value
+
+
+def _parse_state(s: Any, where: str) -> UavState:
+    if not isinstance(s, dict) or set(s) - {"location", "battery", "charge_done"}:
+        raise InputError(where, s, 'must be {"location": l, "battery": b, "charge_done": k or null}')
+    loc, bat, done = s.get("location"), s.get("battery"), s.get("charge_done")
+    if isinstance(loc, bool) or not isinstance(loc, int) or loc < 0:
+        raise InputError(f"{where}.location", loc, "must be a location index >= 0")
+    if isinstance(bat, bool) or not isinstance(bat, (int, float)) or not np.isfinite(bat) or bat < 0:
+        raise InputError(f"{where}.battery", bat, "must be a finite number >= 0")
+    if done is not None and (isinstance(done, bool) or not isinstance(done, int) or done < 0):
+        raise InputError(f"{where}.charge_done", done, "must be null or an integer >= 0")
+    return UavState(loc, float(bat), done)
+
+
+class ScheduleBuilder:
+    """Mutable row-by-row construction used by heuristics and decoders."""
+
+    def __init__(self, slots: int) -> None:
+        self.slots = slots
+        self._kind: list[np.ndarray] = []
+        self._src: list[np.ndarray] = []
+        self._dst: list[np.ndarray] = []
+
+    def new_row(self) -> int:
+        self._kind.append(np.zeros(self.slots, dtype=np.int8))
+        self._src.append(np.zeros(self.slots, dtype=np.int32))
+        self._dst.append(np.zeros(self.slots, dtype=np.int32))
+        return len(self._kind) - 1
+
+    @property
+    def rows(self) -> int:
+        return len(self._kind)
+
+    def move(self, m: int, t: int, i: int, j: int) -> None:
+        self._kind[m][t], self._src[m][t], self._dst[m][t] = MOVE, i, j
+
+    def cover(self, m: int, t0: int, t1: int, j: int) -> None:
+        """Cover j in slots t0..t1-1."""
+        self._kind[m][t0:t1] = COVER
+        self._src[m][t0:t1] = j
+
+    def charge(self, m: int, t0: int, t1: int) -> None:
+        self._kind[m][t0:t1] = CHARGE
+
+    def build(self, instance: str, mode: str = "horizon", **periodic: Any) -> Schedule:
+        if not self._kind:
+            shape = (0, self.slots)
+            return Schedule(np.zeros(shape), np.zeros(shape), np.zeros(shape), instance, mode, **periodic)
+        return Schedule(np.stack(self._kind), np.stack(self._src), np.stack(self._dst), instance, mode, **periodic)
