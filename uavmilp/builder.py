@@ -17,6 +17,7 @@ rebuilt: more spares, never an unreached count.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -54,7 +55,7 @@ def max_dwell(instance: SlottedInstance, path: Sequence[int]) -> int:
     """Largest D with moves(0, path, 0) + D * sum(cover over path) <= E."""
     mv = instance.move
     stops = [0, *path, 0]
-    travel = sum(float(mv[a, b]) for a, b in zip(stops, stops[1:]))
+    travel = sum(float(mv[a, b]) for a, b in itertools.pairwise(stops))
     spare = instance.battery - travel
     if spare < 0:
         return 0

@@ -139,8 +139,7 @@ def _verify(args: argparse.Namespace) -> int:
                     "valid": report.ok,
                     "uavs": report.fleet,
                     "violations": [
-                        {"rule": v.rule, "uav": v.uav, "slot": v.slot, "message": v.message}
-                        for v in report.violations
+                        {"rule": v.rule, "uav": v.uav, "slot": v.slot, "message": v.message} for v in report.violations
                     ],
                 }
             )

@@ -171,12 +171,11 @@ def uniform_instance(
         horizon=horizon,
         battery=battery,
         cover_energy=(0.0,) + (float(cover_energy),) * n,
-        move_energy=tuple(
-            tuple(0.0 if i == j else float(move_energy) for j in range(n + 1)) for i in range(n + 1)
-        ),
+        move_energy=tuple(tuple(0.0 if i == j else float(move_energy) for j in range(n + 1)) for i in range(n + 1)),
         charge_slots=charge_slots,
         mode=mode,
-        name=name or f"uniform-{n}-T{horizon}-E{_num(battery)}-c{_num(cover_energy)}-e{_num(move_energy)}-Tc{charge_slots}",
+        name=name
+        or f"uniform-{n}-T{horizon}-E{_num(battery)}-c{_num(cover_energy)}-e{_num(move_energy)}-Tc{charge_slots}",
     )
 
 
@@ -200,7 +199,7 @@ def instance_from_dict(data: Any) -> SlottedInstance:
             raise InputError("cover_energy", cover, f"a list needs {n} entries, one per subarea")
         for j, v in enumerate(cover, start=1):
             _check_number(f"cover_energy[{j}]", v)
-        cover_t = (0.0,) + tuple(float(v) for v in cover)
+        cover_t = (0.0, *tuple(float(v) for v in cover))
     else:
         _check_number("cover_energy", cover)
         cover_t = (0.0,) + (float(cover),) * n

@@ -223,7 +223,7 @@ def physical_from_dict(data: Any) -> PhysicalInstance:
         radius = float(radio_data.get("cell_radius_m", radius))
         radio = Radio(**{k: float(v) for k, v in radio_data.items() if k != "cell_radius_m"})
     values = {}
-    for key in _REQUIRED[2:] + ("air_density_kg_m3", "lift_to_drag"):
+    for key in (*_REQUIRED[2:], "air_density_kg_m3", "lift_to_drag"):
         if key in data:
             values[key] = _num(key, data[key])
     name = data.get("name", "unnamed")

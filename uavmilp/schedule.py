@@ -101,8 +101,7 @@ class Schedule:
         if self.mode == "periodic":
             out["mode"] = "periodic"
             out["initial"] = [
-                {"location": s.location, "battery": s.battery, "charge_done": s.charge_done}
-                for s in self.initial or ()
+                {"location": s.location, "battery": s.battery, "charge_done": s.charge_done} for s in self.initial or ()
             ]
             out["successor"] = list(self.successor or ())
         return out

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .instance import SlottedInstance
-from .schedule import CHARGE, COVER, IDLE, MOVE, Schedule
+from .schedule import CHARGE, COVER, MOVE, Schedule
 
 RULES = ("shape", "start", "place", "coverage", "end", "energy", "charging", "continuity")
 
@@ -62,7 +62,9 @@ def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
     tol = 1e-9 * e_full
     periodic = instance.mode == "periodic"
     if schedule.mode != instance.mode:
-        out.append(Violation("shape", None, None, f"schedule mode {schedule.mode!r} but instance mode {instance.mode!r}"))
+        out.append(
+            Violation("shape", None, None, f"schedule mode {schedule.mode!r} but instance mode {instance.mode!r}")
+        )
         return Report(tuple(out), schedule.fleet)
     if schedule.slots != instance.slots:
         out.append(
@@ -118,9 +120,7 @@ def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
         bat = bat - energy
         neg = (bat < -tol) & ~depleted
         for m in rows[neg]:
-            out.append(
-                Violation("energy", int(m), t, f"battery {bat[m]:.6g} < 0 after {schedule.action(int(m), t)}")
-            )
+            out.append(Violation("energy", int(m), t, f"battery {bat[m]:.6g} < 0 after {schedule.action(int(m), t)}"))
         depleted |= neg
         if m_rows:
             min_bat = min(min_bat, float(bat.min()))
@@ -211,15 +211,22 @@ def _continuity(
     last = schedule.slots - 1
     for m, s in enumerate(succ):
         if loc[m] != start_loc[s]:
-            out.append(Violation("continuity", m, last, f"ends at {loc[m]}, successor row {s} starts at {start_loc[s]}"))
+            out.append(
+                Violation("continuity", m, last, f"ends at {loc[m]}, successor row {s} starts at {start_loc[s]}")
+            )
         if owed[m] != start_owed[s]:
             out.append(
                 Violation("continuity", m, last, f"owes {owed[m]} charge slots, successor row {s} owes {start_owed[s]}")
             )
         if start_bat[s] > bat[m] + tol:
             out.append(
-                Violation("continuity", m, last, f"leaves battery {bat[m]:.6g}, successor row {s} starts with {start_bat[s]:.6g}")
+                Violation(
+                    "continuity",
+                    m,
+                    last,
+                    f"leaves battery {bat[m]:.6g}, successor row {s} starts with {start_bat[s]:.6g}",
+                )
             )
 
 
-__all__ = ["RULES", "Report", "Violation", "verify", "IDLE"]
+__all__ = ["RULES", "Report", "Violation", "verify"]

@@ -7,6 +7,7 @@ four callables, so the two settings share every line of the algorithm.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -115,7 +116,7 @@ def slotted_setting(instance: SlottedInstance) -> _Setting:
 
 def _coverage_time(s: _Setting, path: list[int]) -> float:
     """T_cov of a cycle visiting ``path`` (E minus the flight out and back)."""
-    e = s.travel(0, path[0]) + sum(s.travel(a, b) for a, b in zip(path, path[1:])) + s.travel(path[-1], 0)
+    e = s.travel(0, path[0]) + sum(s.travel(a, b) for a, b in itertools.pairwise(path)) + s.travel(path[-1], 0)
     return (s.battery - e) / float(max(s.hover[j] for j in path))
 
 

@@ -1,0 +1,388 @@
+"""The solve layer: Pyomo model -> HiGHS, warm start, status, back to a schedule.
+
+Route: Pyomo's ``LinearStandardFormCompiler`` turns the ConcreteModel into
+sparse matrices, which go to highspy with ``passModel``; the warm start goes in
+with ``setSolution``. This route was measured against ``appsi_highs`` in
+``benchmarks/handoff.py``. No Pyomo object leaves this module: results carry
+plain numbers and a verified :class:`~uavmilp.schedule.Schedule`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import IO, Any
+
+import highspy
+import numpy as np
+from pyomo.repn.plugins.standard_form import LinearStandardFormCompiler
+
+try:  # Pyomo >= 6.11 names the row format; 6.10 has the mixed_form flag
+    from pyomo.repn.plugins.standard_form import StandardFormFormat
+
+    _MIXED: dict[str, Any] = {"format": StandardFormFormat.MIXED_STANDARD_FORM}
+except ImportError:  # pragma: no cover
+    _MIXED = {"mixed_form": True}
+
+from .bounds import combinatorial_bound
+from .builder import build_cycles
+from .errors import InputError
+from .heuristics import cycles as cyc
+from .instance import SlottedInstance
+from .milp import paper
+from .result import Result, Status
+from .schedule import Schedule
+from .verify import verify
+
+_INT_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    method: str
+    schedule: Schedule
+
+
+def best_heuristic_schedule(instance: SlottedInstance) -> WarmStart | None:
+    """The smallest verified heuristic schedule (CLE or SM), or None."""
+    best: WarmStart | None = None
+    for method in ("cle", "sm"):
+        try:
+            sol = cyc.run(method, instance)
+            built = build_cycles(instance, [c.subareas for c in sol.cycles])
+        except (InputError, RuntimeError):
+            continue
+        if built.report.ok and (best is None or built.report.fleet < best.schedule.fleet):
+            best = WarmStart(method, built.schedule)
+    return best
+
+
+@dataclass
+class _Compiled:
+    highs: highspy.Highs
+    keys: list[tuple[str, Any]]
+    columns: int
+    rows: int
+
+
+def _compile(model: Any, verbose: bool) -> tuple[_Compiled, Any]:
+    info = LinearStandardFormCompiler().write(model, **_MIXED)
+    a = info.A.tocsc()
+    ncol, nrow = len(info.columns), len(info.rows)
+    lower = np.array([-math.inf if v.lb is None else v.lb for v in info.columns], dtype=float)
+    upper = np.array([math.inf if v.ub is None else v.ub for v in info.columns], dtype=float)
+    integral = np.array([1 if v.is_integer() else 0 for v in info.columns], dtype=np.int32)
+    rhs = np.asarray(info.rhs, dtype=float)
+    kinds = np.array([int(r.bound_type) for r in info.rows])
+    row_lo = np.where(kinds <= 0, rhs, -math.inf)  # LOWER (-1) and EQUALITY (0) bound below
+    row_hi = np.where(kinds >= 0, rhs, math.inf)  # UPPER (1) and EQUALITY (0) bound above
+    cost = np.asarray(info.c.todense()).ravel() if info.c.shape[0] else np.zeros(ncol)
+    offset = float(info.c_offset[0]) if len(info.c_offset) else 0.0
+    h = _new_highs()
+    h.setOptionValue("output_flag", bool(verbose))
+    h.passModel(
+        ncol,
+        nrow,
+        int(a.nnz),
+        int(highspy.MatrixFormat.kColwise),
+        int(highspy.ObjSense.kMinimize),
+        offset,
+        cost,
+        lower,
+        upper,
+        row_lo,
+        row_hi,
+        a.indptr.astype(np.int32),
+        a.indices.astype(np.int32),
+        a.data.astype(float),
+        integral,
+    )
+    keys = [(v.parent_component().local_name, v.index()) for v in info.columns]
+    return _Compiled(h, keys, ncol, nrow), info
+
+
+def _new_highs() -> highspy.Highs:
+    """A Highs instance; its once-per-process banner would go to stdout and
+    spoil ``--json``, so stdout is closed while the first one is made."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        return highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+class _Progress:
+    """Incumbent and bound lines on a stream, at most one line per second."""
+
+    def __init__(self, stream: IO[str] | None) -> None:
+        self.stream = stream
+        self.last = -math.inf
+        self.seen: tuple[float, float] | None = None
+
+    def __call__(self, e: Any) -> None:
+        if self.stream is None:
+            return
+        out = e.data_out
+        state = (round(out.mip_primal_bound, 6), round(out.mip_dual_bound, 6))
+        now = time.perf_counter()
+        if state == self.seen or (
+            now - self.last < 1.0 and e.callback_type != highspy.cb.HighsCallbackType.kCallbackMipImprovingSolution
+        ):
+            return
+        self.seen, self.last = state, now
+        inc = "-" if not math.isfinite(out.mip_primal_bound) else f"{out.mip_primal_bound:g}"
+        bnd = "-" if not math.isfinite(out.mip_dual_bound) else f"{out.mip_dual_bound:.3f}"
+        print(
+            f"[milp] {out.running_time:7.1f}s  incumbent {inc}  bound {bnd}  nodes {out.mip_node_count}",
+            file=self.stream,
+        )
+
+
+def solve_milp(
+    instance: SlottedInstance,
+    *,
+    formulation: str = "paper",
+    time_limit: float | None = None,
+    gap: float | None = None,
+    threads: int | None = None,
+    warm_start: bool = True,
+    symmetry: bool = True,
+    verbose: bool = False,
+    progress: IO[str] | None = None,
+    uavs: int | None = None,
+) -> Result:
+    """Solve the instance exactly; never raises for solver trouble."""
+    start = time.perf_counter()
+    extras: dict[str, Any] = {"formulation": formulation}
+    cheap = combinatorial_bound(instance)
+    warm = best_heuristic_schedule(instance) if warm_start else None
+    try:
+        return _solve(
+            instance,
+            formulation,
+            time_limit,
+            gap,
+            threads,
+            warm,
+            warm_start,
+            symmetry,
+            verbose,
+            progress,
+            uavs,
+            cheap,
+            extras,
+            start,
+        )
+    except InputError:
+        raise
+    except Exception as exc:  # a solver failure becomes a status, never a crash
+        return _result(instance, "error", None, cheap, start, False, extras, message=f"{type(exc).__name__}: {exc}")
+
+
+def _result(
+    instance: SlottedInstance,
+    status: Status,
+    schedule: Schedule | None,
+    bound: int | None,
+    start: float,
+    verified: bool,
+    extras: dict[str, Any],
+    message: str = "",
+) -> Result:
+    report = verify(instance, schedule) if schedule is not None else None
+    return Result(
+        instance=instance.name,
+        method="milp",
+        status=status,
+        uavs=None if schedule is None else schedule.fleet,
+        subareas=instance.subareas,
+        bound=bound,
+        time_s=time.perf_counter() - start,
+        verified=verified and report is not None and report.ok,
+        schedule=schedule,
+        report=report,
+        message=message,
+        extras=extras,
+    )
+
+
+def _solve(
+    instance: SlottedInstance,
+    formulation: str,
+    time_limit: float | None,
+    gap: float | None,
+    threads: int | None,
+    warm: WarmStart | None,
+    warm_requested: bool,
+    symmetry: bool,
+    verbose: bool,
+    progress: IO[str] | None,
+    uavs: int | None,
+    cheap: int | None,
+    extras: dict[str, Any],
+    start: float,
+) -> Result:
+    if formulation != "paper":
+        raise InputError("formulation", formulation, 'must be "paper"')
+    if instance.mode != "horizon":
+        raise InputError("mode", instance.mode, "the paper formulation solves horizon-mode instances")
+    if cheap is None:
+        extras["bound_source"] = "combinatorial"
+        return _result(
+            instance,
+            "infeasible",
+            None,
+            None,
+            start,
+            False,
+            extras,
+            message="no sortie can cover a single slot: every UAV's battery is too small",
+        )
+    # The UAV index set: the warm start's fleet (an upper bound), else a safe cap.
+    cap = instance.max_uavs
+    if uavs is None:
+        if warm is not None:
+            uavs = warm.schedule.fleet if cap is None else min(cap, warm.schedule.fleet)
+        else:
+            # A minimal schedule has no UAV that never covers, so F <= N (T-1).
+            uavs = cap if cap is not None else instance.subareas * (instance.horizon - 1)
+    if warm is not None:
+        extras["warm_start_method"] = warm.method
+        extras["warm_start_uavs"] = warm.schedule.fleet
+    extras["uavs_in_model"] = uavs
+
+    t0 = time.perf_counter()
+    model = paper.build_paper_model(instance, uavs, symmetry=symmetry)
+    t1 = time.perf_counter()
+    compiled, _ = _compile(model, verbose)
+    h = compiled.highs
+    if time_limit is not None:
+        h.setOptionValue("time_limit", float(time_limit))
+    if gap is not None:
+        h.setOptionValue("mip_rel_gap", float(gap))
+    if threads is not None:
+        h.setOptionValue("threads", int(threads))
+    accepted = None
+    if warm is not None and warm.schedule.fleet <= uavs:
+        values = paper.warm_start_values(instance, warm.schedule, uavs)
+        vec = np.array([values.get(k, 0.0) for k in compiled.keys], dtype=float)
+        missing = sum(1 for k in compiled.keys if k not in values)
+        status = h.setSolution(compiled.columns, np.arange(compiled.columns, dtype=np.int32), vec)
+        accepted = status == highspy.HighsStatus.kOk and missing == 0
+        extras["warm_start_accepted"] = bool(accepted)
+    t2 = time.perf_counter()
+    extras.update(
+        variables=compiled.columns,
+        constraints=compiled.rows,
+        build_s=round(t1 - t0, 4),
+        handoff_s=round(t2 - t1, 4),
+    )
+    log: list[str] = []
+    h.cbLogging.subscribe(lambda e: log.append(e.message))
+    tracker = _Progress(progress)
+    h.cbMipImprovingSolution.subscribe(tracker)
+    h.cbMipInterrupt.subscribe(tracker)
+    h.setOptionValue("log_to_console", bool(verbose))
+    h.setOptionValue("output_flag", True)  # the logging callback needs output on
+    h.run()
+    t3 = time.perf_counter()
+    extras["solve_s"] = round(t3 - t2, 4)
+    text = "".join(log)
+    if accepted is not None:
+        m = re.search(r"MIP start solution is (feasible|infeasible|not feasible)", text, re.I)
+        if m:
+            extras["warm_start_accepted"] = bool(accepted) and m.group(1).lower() == "feasible"
+
+    model_status = h.getModelStatus()
+    info = h.getInfo()
+    has_solution = info.primal_solution_status == 2  # kSolutionStatusFeasible
+    dual = info.mip_dual_bound
+    milp_bound = math.ceil(dual - _INT_TOL) if math.isfinite(dual) else None
+    bound = max(b for b in (milp_bound, cheap) if b is not None)
+    extras["milp_dual_bound"] = dual if math.isfinite(dual) else None
+    extras["bound_source"] = "milp" if milp_bound is not None and milp_bound >= cheap else "combinatorial"
+    extras["highs_status"] = h.modelStatusToString(model_status)
+    MS = highspy.HighsModelStatus
+    if model_status == MS.kInfeasible:
+        return _result(
+            instance,
+            "infeasible",
+            None,
+            None,
+            start,
+            False,
+            extras,
+            message=f"HiGHS proved the model with {uavs} UAVs infeasible",
+        )
+    if not has_solution:
+        status: Status = (
+            "no_solution"
+            if model_status in (MS.kTimeLimit, MS.kInterrupt, MS.kIterationLimit, MS.kSolutionLimit)
+            else "error"
+        )
+        if status == "no_solution" and warm is not None:
+            # The warm start is a verified schedule even when HiGHS found nothing better.
+            return _finish(
+                instance,
+                warm.schedule,
+                bound,
+                start,
+                extras,
+                "feasible",
+                "HiGHS stopped before finding a solution; the warm start stands",
+            )
+        return _result(
+            instance,
+            status,
+            None,
+            bound,
+            start,
+            False,
+            extras,
+            message=f"HiGHS ended with {extras['highs_status']} and no solution",
+        )
+    values_arr = np.asarray(h.getSolution().col_value)
+    values = dict(zip(compiled.keys, values_arr.tolist()))
+    schedule = paper.decode(instance, values, uavs)
+    report = verify(instance, schedule)
+    if not report.ok:
+        extras["violations"] = [str(v) for v in report.violations[:10]]
+        return _result(
+            instance,
+            "error",
+            schedule,
+            bound,
+            start,
+            False,
+            extras,
+            message="BUG: the verifier rejects the MILP solution",
+        )
+    status = "optimal" if bound >= schedule.fleet else "feasible"
+    return _finish(instance, schedule, bound, start, extras, status, "")
+
+
+def _finish(
+    instance: SlottedInstance,
+    schedule: Schedule,
+    bound: int,
+    start: float,
+    extras: dict[str, Any],
+    status: Status,
+    message: str,
+) -> Result:
+    if bound >= schedule.fleet:
+        status = "optimal"
+    return _result(instance, status, schedule, bound, start, True, extras, message=message)
+
+
+Solver = Callable[..., Result]
