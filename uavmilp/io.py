@@ -51,13 +51,18 @@ def read_schedule(path: str | os.PathLike[str]) -> Schedule:
 
 
 def dumps(data: Any) -> str:
-    """JSON with schedule rows kept on one line each, for readable files."""
-    if isinstance(data, dict) and "actions" in data:
-        head = {k: v for k, v in data.items() if k != "actions"}
-        rows = ",\n    ".join(json.dumps(r) for r in data["actions"])
-        body = json.dumps(head, indent=2)[:-2]
-        return f'{body},\n  "actions": [\n    {rows}\n  ]\n}}\n'
-    return json.dumps(data, indent=2) + "\n"
+    """Indented JSON with every list of plain values on one line (rows, matrices)."""
+    return _dump(data, 0) + "\n"
+
+
+def _dump(value: Any, level: int) -> str:
+    pad, inner = "  " * level, "  " * (level + 1)
+    if isinstance(value, dict) and value:
+        items = [f"{inner}{json.dumps(k)}: {_dump(v, level + 1)}" for k, v in value.items()]
+        return "{\n" + ",\n".join(items) + f"\n{pad}}}"
+    if isinstance(value, list) and value and any(isinstance(v, (list, dict)) for v in value):
+        return "[\n" + ",\n".join(inner + _dump(v, level + 1) for v in value) + f"\n{pad}]"
+    return json.dumps(value)
 
 
 def write_atomic(path: str | os.PathLike[str], text: str) -> None:

@@ -80,7 +80,7 @@ def solve(instance: SlottedInstance | PhysicalInstance, method: str, **options: 
     if method in HEURISTICS:
         return run_cycle_heuristic(method, instance)
     if method == "milp":
-        from .solve import solve_milp  # the solver layer is imported only here
+        from .solver import solve_milp  # the solver layer is imported only here
 
         return solve_milp(slotted(instance), **options)
     raise InputError("method", method, f"must be one of {', '.join(METHODS)}")

@@ -43,13 +43,13 @@ class Result:
     @property
     def gap(self) -> float | None:
         """(uavs - bound) / uavs; 0 when the fleet is proven optimal."""
-        if self.uavs is None or self.bound is None or self.uavs == 0:
+        if not self.verified or self.uavs is None or self.bound is None or self.uavs == 0:
             return None
         return max(0.0, (self.uavs - self.bound) / self.uavs)
 
     @property
     def certified(self) -> bool:
-        return self.uavs is not None and self.bound is not None and self.bound >= self.uavs
+        return self.verified and self.uavs is not None and self.bound is not None and self.bound >= self.uavs
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {

@@ -1,1 +1,1 @@
-"""MILP formulations. Only this package and :mod:`uavmilp.solve` import Pyomo."""
+"""MILP formulations. Only this package and :mod:`uavmilp.solver` import Pyomo."""

@@ -79,6 +79,11 @@ def build_paper_model(instance: SlottedInstance, uavs: int, symmetry: bool = Tru
         here = mdl.idle[m, t] + ch(m, t) if loc == 0 else z_(loc, m, t)
         return here + sum(into.get((loc, m, t), []))
 
+    def energy_used(m: int, t: int) -> Any:
+        return sum(move[i, j] * mdl.y[i, j, m, t] for i, j in _arcs(instance, t)) + sum(
+            cover[j] * z_(j, m, t) for j in mdl.J
+        )
+
     mdl.fleet = pyo.Objective(expr=sum(mdl.x[m] for m in mdl.M), sense=pyo.minimize)
 
     def one_action_per_slot(mdl: Any, m: int, t: int) -> Any:
@@ -142,16 +147,22 @@ def build_paper_model(instance: SlottedInstance, uavs: int, symmetry: bool = Tru
 
     def battery_after_slot(mdl: Any, m: int, t: int) -> Any:
         """Paper (10), linearised: the battery drops by each action's energy and
-        is full again when the Tc-th charge slot ends (b >= 0 by its bounds:
-        battery_never_negative)."""
+        is full again when the Tc-th charge slot ends."""
         before = e_full if t == 0 else mdl.b[m, t - 1]
-        used = sum(move[i, j] * mdl.y[i, j, m, t] for i, j in _arcs(instance, t)) + sum(
-            cover[j] * z_(j, m, t) for j in mdl.J
-        )
+        used = energy_used(m, t)
         refill = arrivals(m, t - tc)
         return mdl.b[m, t] <= before - used + e_full * refill
 
     mdl.battery_after_slot = pyo.Constraint(mdl.M, mdl.T, rule=battery_after_slot)
+
+    def battery_never_negative(mdl: Any, m: int, t: int) -> Any:
+        """Paper (10): each action is paid from the battery before any refill
+        (with Tc = 0 the flight home must still fit in what is left)."""
+        before = e_full if t == 0 else mdl.b[m, t - 1]
+        used = energy_used(m, t)
+        return before - used >= 0
+
+    mdl.battery_never_negative = pyo.Constraint(mdl.M, mdl.T, rule=battery_never_negative)
 
     if symmetry:
 

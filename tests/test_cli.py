@@ -1,0 +1,99 @@
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from uavmilp import read_instance, read_schedule
+from uavmilp.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(map(str, argv)))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_help(capsys):
+    code, out, _ = run(capsys, "--help")
+    assert code == 0 and "solve" in out and "verify" in out
+
+
+def test_solve_cle_json_on_paper(capsys, paper_path, tmp_path):
+    sched = tmp_path / "s.json"
+    code, out, _ = run(capsys, "solve", paper_path, "--method", "cle", "--json", "--schedule-out", sched)
+    assert code == 0
+    d = json.loads(out)
+    for key in ("instance", "method", "status", "uavs", "additional_uavs", "bound", "gap", "time_s", "verified"):
+        assert key in d
+    assert len(d["cycles"]) == 5 and d["paper_uavs"] == 21 and d["verified"] is True
+    assert read_schedule(sched).fleet == d["uavs"]
+    code, out, _ = run(capsys, "verify", paper_path, sched)
+    assert code == 0 and f"{d['uavs']} UAVs" in out
+
+
+def test_solve_table(capsys, paper_path):
+    code, out, _ = run(capsys, "solve", paper_path, "--method", "sm")
+    assert code == 0
+    assert "paper's count N + sum(k)   32" in out and "verified fleet (uavs)      32" in out
+
+
+def test_verify_reports_violations(capsys, tmp_path):
+    inst = tmp_path / "i.json"
+    inst.write_text(
+        json.dumps(
+            {
+                "format": "uavmilp-instance/1",
+                "subareas": 1,
+                "horizon": 3,
+                "battery": 5,
+                "cover_energy": 1,
+                "move_energy": 1,
+                "charge_slots": 0,
+            }
+        )
+    )
+    s = tmp_path / "s.json"
+    s.write_text(json.dumps({"format": "uavmilp-schedule/1", "actions": [["move:0>1", "cover:1", "idle", "idle"]]}))
+    code, out, _ = run(capsys, "verify", inst, s)
+    assert code == 1
+    assert "[place] UAV 0, slot 2" in out and "[coverage]" in out
+    code, out, _ = run(capsys, "verify", inst, s, "--json")
+    assert code == 1 and not json.loads(out)["valid"]
+
+
+@pytest.mark.parametrize("name", ["bad-negative.json", "bad-not-json.json", "bad-unknown-key.json"])
+def test_bad_input_exit_2_nothing_written(capsys, data_dir, tmp_path, name):
+    out_file = tmp_path / "never.json"
+    code, out, err = run(capsys, "solve", data_dir / name, "--method", "cle", "--schedule-out", out_file)
+    assert code == 2 and out == ""
+    assert "error" in err
+    assert not out_file.exists()
+    code, _, _ = run(capsys, "discretize", data_dir / name, "-o", out_file)
+    assert code == 2 and not out_file.exists()
+
+
+def test_missing_file_exit_2(capsys, tmp_path):
+    code, _, err = run(capsys, "show", tmp_path / "nope.json")
+    assert code == 2 and "cannot be read" in err
+
+
+def test_discretize_and_show(capsys, paper_path, tmp_path):
+    out_file = tmp_path / "slotted.json"
+    assert run(capsys, "discretize", paper_path, "-o", out_file)[0] == 0
+    inst = read_instance(out_file)
+    assert inst.subareas == 16 and inst.horizon == 193
+    code, out, _ = run(capsys, "show", out_file, "--json")
+    assert code == 0 and json.loads(out)["kind"] == "slotted"
+    code, out, _ = run(capsys, "show", paper_path)
+    assert code == 0 and "hover_power_w" in out
+
+
+def test_bad_option_value_exit_2(capsys, data_dir):
+    code, _, err = run(capsys, "solve", data_dir / "good-uniform-2.json", "--method", "milp", "--time-limit", "-1")
+    assert code == 2 and "--time-limit" in err
+
+
+def test_unknown_method_exit_2(capsys, data_dir):
+    code, _, _ = run(capsys, "solve", data_dir / "good-uniform-2.json", "--method", "magic")
+    assert code == 2

@@ -1,0 +1,74 @@
+from __future__ import annotations
+
+import pytest
+
+from uavmilp import InputError, discretize, read_instance, solve, uniform_instance, verify
+from uavmilp.builder import build_cycles, max_dwell
+from uavmilp.heuristics import cycles as cyc
+
+
+def test_theorem2_least_k():
+    # k * T_cov / n >= (n + 1) * T + Tc: n = 3, T_cov = 30, T = 2.5, Tc = 5 -> k * 10 >= 15 -> k = 2
+    assert cyc.theorem2_spares(3, 30.0, 2.5, 5.0) == 2
+    assert cyc.theorem2_spares(3, 45.0, 2.5, 5.0) == 1
+    with pytest.raises(ValueError):
+        cyc.theorem2_spares(1, 0.0, 1.0, 1.0)
+
+
+def test_cle_on_paper_instance(paper_path):
+    r = solve(read_instance(paper_path), "cle")
+    d = r.to_dict()
+    assert len(d["cycles"]) == 5
+    assert d["paper_uavs"] == 21
+    assert d["verified"] is True
+    assert sorted(j for c in d["cycles"] for j in c["subareas"]) == list(range(1, 17))
+    # uavs is the fleet of the schedule behind it, recomputed by the verifier
+    inst = discretize(read_instance(paper_path))
+    assert verify(inst, r.schedule).fleet == r.uavs
+    assert r.uavs == 16 + sum(c["slotted_spares"] for c in d["cycles"])
+    assert r.uavs >= d["paper_uavs"]
+
+
+def test_sm_on_paper_instance(paper_path):
+    r = solve(read_instance(paper_path), "sm")
+    assert r.extras["paper_uavs"] == 32
+    assert r.verified and r.uavs == 32
+
+
+def test_builder_fleet_is_theorem2_in_slots():
+    inst = uniform_instance(3, 60, 30, 1, 1, 2)
+    d = max_dwell(inst, [1, 2, 3])
+    assert d == (30 - 4) // 3
+    built = build_cycles(inst, [[1, 2, 3]])
+    assert built.report.ok
+    assert built.cycles[0].rows == 3 + -(-(3 + 1 + 2) // d)
+
+
+def test_builder_rejects_non_partition():
+    inst = uniform_instance(3, 10, 30)
+    with pytest.raises(InputError, match="cycles"):
+        build_cycles(inst, [[1, 2]])
+
+
+def test_slotted_cle_nearest_by_move_energy(data_dir):
+    inst = read_instance(data_dir / "good-matrix-2.json")
+    sol = cyc.run("cle", inst)
+    assert next(j for c in sol.cycles for j in c.subareas) == 1  # cheapest from the station
+    r = solve(inst, "cle")
+    assert r.verified
+
+
+def test_infeasible_subarea_is_named():
+    inst = uniform_instance(2, 10, 2, 1, 1, 0)
+    with pytest.raises(InputError, match="subarea 1 cannot be covered"):
+        solve(inst, "cle")
+
+
+def test_lower_dwell_when_first_wave_runs_out():
+    # Subarea 2 costs much more to cover, so the first UAV at level 2 (which
+    # covers D + 1 slots) runs dry with the steady dwell; the builder lowers it.
+    inst = uniform_instance(2, 40, 36, 1, 1, 0).with_changes(cover_energy=(0.0, 1.0, 10.0))
+    built = build_cycles(inst, [[1, 2]])
+    assert built.report.ok
+    assert built.cycles[0].dwell_slots < max_dwell(inst, [1, 2])
+    assert built.notes

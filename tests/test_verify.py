@@ -1,0 +1,127 @@
+"""The verifier, rule by rule, on hand-made schedules.
+
+Instance: one subarea, T = 6 (coverage in slots 1..5), E = 4, every cover and
+move costs 1, Tc = 1. A sortie covers at most D = 2 slots, so the optimum is
+3 UAVs (closed form 1 + ceil(min(Tc + 2, 5 - 2) / 2) = 3).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from uavmilp import schedule_from_dict, uniform_instance, verify
+from uavmilp.schedule import SCHEDULE_FORMAT
+
+INST = uniform_instance(1, 6, 4, 1, 1, 1, name="one")
+A = ["move:0>1", "cover:1", "cover:1", "move:1>0", "charge", "idle", "idle"]
+B = ["idle", "idle", "move:0>1", "cover:1", "cover:1", "move:1>0", "charge"]
+C = ["idle", "idle", "idle", "idle", "move:0>1", "cover:1", "move:1>0"]
+
+
+def sched(*rows, **extra):
+    return schedule_from_dict(
+        {"format": SCHEDULE_FORMAT, "instance": "one", "actions": [list(r) for r in rows], **extra}
+    )
+
+
+def rules(report):
+    return {(v.rule, v.uav, v.slot) for v in report.violations}
+
+
+def test_valid_schedule():
+    rep = verify(INST, sched(A, B, C))
+    assert rep.ok, rep.violations
+    assert rep.fleet == 3
+    assert rep.min_battery == 0
+
+
+def test_unused_rows_do_not_count():
+    rep = verify(INST, sched(A, B, C, ["idle"] * 7))
+    assert rep.ok and rep.fleet == 3
+
+
+def test_start_rule_only():
+    d = ["move:1>0", "charge", "idle", "idle", "idle", "idle", "idle"]
+    rep = verify(INST, sched(A, B, C, d))
+    assert rules(rep) == {("start", 3, 0)}
+
+
+def test_place_rule_only():
+    a = [*A[:5], "move:1>0", "charge"]  # A is at the station in slot 5
+    rep = verify(INST, sched(a, B, C))
+    assert rules(rep) == {("place", 0, 5)}
+
+
+def test_handoff_uav_leaves_before_relief_arrives():
+    b = ["idle", "idle", "move:0>1", "cover:1", "move:1>0", "charge", "idle"]
+    rep = verify(INST, sched(A, b, C))
+    assert rules(rep) == {("coverage", None, 4)}
+    assert "nobody covers" in rep.violations[0].message
+
+
+def test_double_coverage():
+    a = ["move:0>1", "cover:1", "cover:1", "cover:1", "move:1>0", "charge", "idle"]
+    rep = verify(uniform_instance(1, 6, 5, 1, 1, 1, name="one"), sched(a, B, C))
+    assert rules(rep) == {("coverage", None, 3)}
+    assert "2 UAVs cover" in rep.violations[0].message
+
+
+def test_end_rule_only():
+    c = [*C[:6], "cover:1"]
+    rep = verify(INST, sched(A, B, c))
+    assert rules(rep) == {("end", 2, 6)}
+
+
+def test_energy_rule_only():
+    rep = verify(INST.with_changes(battery=3.5), sched(A, B, C))
+    assert rules(rep) == {("energy", 0, 3), ("energy", 1, 5)}
+
+
+def test_charging_rule_idle_instead_of_charge():
+    a = [*A[:4], "idle", "idle", "idle"]
+    rep = verify(INST, sched(a, B, C))
+    assert {r for r, _, _ in rules(rep)} == {"charging"}
+    assert ("charging", 0, 4) in rules(rep)
+
+
+def test_charging_rule_charge_with_nothing_owed():
+    c = ["charge", *C[1:]]
+    rep = verify(INST, sched(A, B, c))
+    assert rules(rep) == {("charging", 2, 0)}
+
+
+def test_leaving_before_charge_is_done():
+    inst = uniform_instance(1, 8, 4, 1, 1, 2, name="one")
+    a = ["move:0>1", "cover:1", "cover:1", "move:1>0", "charge", "move:0>1", "cover:1", "move:1>0", "charge"]
+    b = ["idle", "idle", "move:0>1", "cover:1", "cover:1", "move:1>0", "charge", "charge", "idle"]
+    rep = verify(inst, sched(a, b))
+    assert ("charging", 0, 5) in rules(rep)
+
+
+def test_shape_rule():
+    rep = verify(INST, sched(A[:6], B[:6], C[:6]))
+    assert [v.rule for v in rep.violations] == ["shape"]
+
+
+def test_collects_every_violation():
+    a = [*A[:4], "idle", "idle", "idle"]
+    b = ["idle", "idle", "move:0>1", "cover:1", "move:1>0", "charge", "idle"]
+    rep = verify(INST.with_changes(battery=3.5), sched(a, b, [*C[:6], "cover:1"]))
+    assert {r for r, _, _ in rules(rep)} == {"coverage", "end", "energy", "charging"}
+
+
+@pytest.mark.parametrize("bad", ["fly:0>1", "cover:x", "move:0-1", 3, "cover:0"])
+def test_bad_action_strings(bad):
+    from uavmilp import InputError
+
+    with pytest.raises(InputError, match=r"actions\[0\]\[0\]"):
+        sched([bad, *A[1:]])
+
+
+def test_verifier_imports_no_solver():
+    import subprocess
+    import sys
+
+    code = "import sys, uavmilp.verify; print(any(m.split('.')[0] in ('pyomo', 'highspy') for m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
