@@ -62,7 +62,7 @@ class _Setting:
     battery: float
     hop_time: float
     charge_time: float
-    metric_from: Callable[[int], np.ndarray]  # metric from a location to every location
+    metric_to: Callable[[int, np.ndarray], np.ndarray]  # metric from a location to candidate locations
     travel: Callable[[int, int], float]  # energy of flying i -> j
     hover: np.ndarray  # energy per time unit while covering, by location
     unit: str
@@ -73,8 +73,12 @@ def physical_setting(physical: PhysicalInstance) -> _Setting:
     pts = physical.points_m
     wh_per_m = physical.travel_power_w / physical.speed_m_s / 3600.0
 
-    def metric_from(i: int) -> np.ndarray:
-        return np.hypot(pts[:, 0] - pts[i, 0], pts[:, 1] - pts[i, 1])
+    xs, ys = pts[:, 0].copy(), pts[:, 1].copy()
+
+    def metric_to(i: int, cand: np.ndarray) -> np.ndarray:
+        # squared distance: the same order as the distance, without a sqrt
+        dx, dy = xs[cand] - xs[i], ys[cand] - ys[i]
+        return dx * dx + dy * dy
 
     def travel(i: int, j: int) -> float:
         return float(math.hypot(*(pts[i] - pts[j])) * wh_per_m)
@@ -85,7 +89,7 @@ def physical_setting(physical: PhysicalInstance) -> _Setting:
         physical.battery_wh,
         physical.slot_min,
         physical.charge_min,
-        metric_from,
+        metric_to,
         travel,
         hover,
         "min",
@@ -96,8 +100,8 @@ def slotted_setting(instance: SlottedInstance) -> _Setting:
     """Slots; T_hop = 1, T_charge = Tc, nearest = least move energy (SPEC §5)."""
     move = instance.move
 
-    def metric_from(i: int) -> np.ndarray:
-        return move[i]
+    def metric_to(i: int, cand: np.ndarray) -> np.ndarray:
+        return move[i, cand]
 
     def travel(i: int, j: int) -> float:
         return float(move[i, j])
@@ -107,7 +111,7 @@ def slotted_setting(instance: SlottedInstance) -> _Setting:
         instance.battery,
         1.0,
         float(instance.charge_slots),
-        metric_from,
+        metric_to,
         travel,
         instance.cover,
         "slots",
@@ -142,33 +146,29 @@ def sm(s: _Setting) -> CycleSolution:
 
 def cle(s: _Setting) -> CycleSolution:
     """CLE (Algorithm 1): nearest-neighbour cycles that need one spare each."""
-    free = np.ones(s.n + 1, dtype=bool)
-    free[0] = False
-    left = s.n
+    free = np.arange(1, s.n + 1)  # unassigned subareas, ascending
     cycles: list[Cycle] = []
-    while left:
+    while free.size:
         path: list[int] = []
         last, out_e = 0, 0.0  # out_e: energy of the flight station -> ... -> last
         accepted_cov = 0.0
-        while left:
-            d = np.where(free, s.metric_from(last), np.inf)
-            cand = int(np.argmin(d))  # first minimum: ties go to the lowest index
+        while free.size:
+            pos = int(np.argmin(s.metric_to(last, free)))  # first minimum: ties go to the lowest index
+            cand = int(free[pos])
             n = len(path) + 1
             e_path = out_e + s.travel(last, cand)
             hover = max(float(s.hover[cand]), max((float(s.hover[j]) for j in path), default=0.0))
             t_cov = (s.battery - e_path - s.travel(cand, 0)) / hover
             if t_cov / n + _EPS >= (n + 1) * s.hop_time + s.charge_time:
                 path.append(cand)
-                free[cand] = False
-                left -= 1
+                free = np.delete(free, pos)
                 last, out_e, accepted_cov = cand, e_path, t_cov
                 continue
             if not path:
                 # Not even one subarea meets k = 1: take it alone with the least k.
                 if t_cov <= _EPS:
                     raise _infeasible(s, cand)
-                free[cand] = False
-                left -= 1
+                free = np.delete(free, pos)
                 k = theorem2_spares(1, t_cov, s.hop_time, s.charge_time)
                 cycles.append(Cycle((cand,), k, t_cov))
             break

@@ -1,0 +1,70 @@
+"""The paper MILP on uniform instances: size, timings, optimum, bound, heuristics.
+
+    python benchmarks/milp_paper.py [--time-limit 120] [--quick]
+
+Prints three tables: the target instance and the growth with the horizon and
+with N; and an ablation of the warm start and the symmetry breakers.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import pandas as pd
+
+from uavmilp import solve, uniform_instance
+from uavmilp.solver import solve_milp
+
+
+def row(inst, time_limit, **opts):
+    r = solve_milp(inst, time_limit=time_limit, **opts)
+    e = r.extras
+    return {
+        "N": inst.subareas,
+        "horizon": inst.horizon,
+        "vars": e.get("variables"),
+        "cons": e.get("constraints"),
+        "build_s": e.get("build_s"),
+        "handoff_s": e.get("handoff_s"),
+        "solve_s": e.get("solve_s"),
+        "status": r.status,
+        "milp": r.uavs,
+        "bound": r.bound,
+        "cle": solve(inst, "cle").uavs,
+        "sm": solve(inst, "sm").uavs,
+        "warm": e.get("warm_start_uavs"),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--time-limit", type=float, default=120.0)
+    ap.add_argument("--quick", action="store_true", help="only the target instance")
+    args = ap.parse_args()
+    solve_milp(uniform_instance(1, 4, 4))  # warm up imports so the first row is fair
+    target = uniform_instance(4, 12, 10, 1, 1, 2)
+    rows = [row(target, args.time_limit)]
+    if not args.quick:
+        rows += [row(uniform_instance(4, t, 10, 1, 1, 2), args.time_limit) for t in (16, 20, 24)]
+        rows += [row(uniform_instance(n, 12, 10, 1, 1, 2), args.time_limit) for n in (2, 3)]
+    print("## Paper formulation (uniform: battery 10 cover-slots, move 1, Tc 2)\n")
+    print(pd.DataFrame(rows).to_markdown(index=False))
+    if args.quick:
+        return
+    abl = []
+    for label, opts in [
+        ("warm start + symmetry", {}),
+        ("no warm start", {"warm_start": False}),
+        ("no symmetry breakers", {"symmetry": False}),
+        ("neither", {"warm_start": False, "symmetry": False}),
+    ]:
+        for inst in (uniform_instance(3, 12, 10, 1, 1, 2), target):
+            r = row(inst, args.time_limit, **opts)
+            abl.append({"variant": label, "N": r["N"], "horizon": r["horizon"], "vars": r["vars"],
+                        "solve_s": r["solve_s"], "status": r["status"], "milp": r["milp"], "bound": r["bound"]})
+    print("\n## What the warm start and the symmetry breakers change\n")
+    print(pd.DataFrame(abl).to_markdown(index=False))
+
+
+if __name__ == "__main__":
+    main()
