@@ -49,23 +49,38 @@ def main() -> None:
     for side in (10, 30, 100):
         phys = grid(side)
         base = baseline(phys)
-        sm_sol, t_sm = timed(lambda: cyc.run("sm", phys))
-        cle_sol, t_cle = timed(lambda: cyc.run("cle", phys))
-        rows.append({
-            "subareas": side * side, "baseline_s": round(base, 3),
-            "sm_s": round(t_sm, 3), "cle_s": round(t_cle, 3), "cle/baseline": round(t_cle / base, 2),
-            "cle_cycles": len(cle_sol.cycles), "cle_paper_uavs": cle_sol.paper_uavs, "sm_paper_uavs": sm_sol.paper_uavs,
-        })
+        sm_sol, t_sm = timed(lambda phys=phys: cyc.run("sm", phys))
+        cle_sol, t_cle = timed(lambda phys=phys: cyc.run("cle", phys))
+        rows.append(
+            {
+                "subareas": side * side,
+                "baseline_s": round(base, 3),
+                "sm_s": round(t_sm, 3),
+                "cle_s": round(t_cle, 3),
+                "cle/baseline": round(t_cle / base, 2),
+                "cle_cycles": len(cle_sol.cycles),
+                "cle_paper_uavs": cle_sol.paper_uavs,
+                "sm_paper_uavs": sm_sol.paper_uavs,
+            }
+        )
     print("## Cycle algorithms alone (continuous time)\n")
     print(pd.DataFrame(rows).to_markdown(index=False))
     rows = []
     for side in (4, 10, 20):
         phys = grid(side)
         for method in ("sm", "cle"):
-            r, t = timed(lambda m=method: solve(phys, m))
-            rows.append({"subareas": side * side, "method": method, "seconds": round(t, 3),
-                         "uavs (verified)": r.uavs, "paper_uavs": r.extras["paper_uavs"], "verified": r.verified,
-                         "schedule rows x slots": f"{r.schedule.rows} x {r.schedule.slots}"})
+            r, t = timed(lambda m=method, phys=phys: solve(phys, m))
+            rows.append(
+                {
+                    "subareas": side * side,
+                    "method": method,
+                    "seconds": round(t, 3),
+                    "uavs (verified)": r.uavs,
+                    "paper_uavs": r.extras["paper_uavs"],
+                    "verified": r.verified,
+                    "schedule rows x slots": f"{r.schedule.rows} x {r.schedule.slots}",
+                }
+            )
     print("\n## Full pipeline: cycles, slotted schedule, verifier\n")
     print(pd.DataFrame(rows).to_markdown(index=False))
 

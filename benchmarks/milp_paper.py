@@ -60,8 +60,18 @@ def main() -> None:
     ]:
         for inst in (uniform_instance(3, 12, 10, 1, 1, 2), target):
             r = row(inst, args.time_limit, **opts)
-            abl.append({"variant": label, "N": r["N"], "horizon": r["horizon"], "vars": r["vars"],
-                        "solve_s": r["solve_s"], "status": r["status"], "milp": r["milp"], "bound": r["bound"]})
+            abl.append(
+                {
+                    "variant": label,
+                    "N": r["N"],
+                    "horizon": r["horizon"],
+                    "vars": r["vars"],
+                    "solve_s": r["solve_s"],
+                    "status": r["status"],
+                    "milp": r["milp"],
+                    "bound": r["bound"],
+                }
+            )
     print("\n## What the warm start and the symmetry breakers change\n")
     print(pd.DataFrame(abl).to_markdown(index=False))
 

@@ -72,7 +72,7 @@ def test_symmetry_breakers_and_warm_start_do_not_change_the_optimum():
 
 def test_time_limit_with_incumbent_is_feasible_with_bound():
     inst = uniform_instance(4, 12, 10, 1, 1, 2)
-    r = solve_milp(inst, time_limit=0.2)
+    r = solve_milp(inst, time_limit=0.2, warm_start="cle")  # CLE: 8 UAVs, the optimum is 6
     assert r.status == "feasible"
     assert r.verified and r.bound is not None and r.bound < r.uavs
     assert 0 < r.gap < 1

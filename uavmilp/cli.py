@@ -124,6 +124,8 @@ def _table(r: Result) -> str:
     for key in ("warm_start_uavs", "build_s", "handoff_s", "solve_s"):
         if key in r.extras:
             lines.append(f"{key.replace('_', ' '):<27}{r.extras[key]}")
+    if r.certified and r.method != "milp":
+        lines.append("certified optimal: the verified fleet equals a proven lower bound, no MILP needed")
     lines.append(f"time                       {r.time_s:.3f} s")
     return "\n".join(lines)
 

@@ -8,7 +8,7 @@ does. Parsing a JSON mapping is `instance_from_dict`; reading files lives in
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -21,7 +21,7 @@ _REQUIRED = ("format", "subareas", "horizon", "battery", "cover_energy", "move_e
 _OPTIONAL = ("name", "mode", "max_uavs")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SlottedInstance:
     """A time-slotted continuous-coverage instance.
 
@@ -34,7 +34,7 @@ class SlottedInstance:
             Periodic mode: the period P, slots 0..P-1, cyclic.
         battery: E, the battery capacity (any energy unit).
         cover_energy: per-subarea energy of one covering slot, index 0 unused
-            (the paper's E_j^Cover).
+            (the paper's E_j^Cover); stored as a read-only array.
         move_energy: (N+1)x(N+1) energy of one move i->j (the paper's
             E_ij^Travel); the diagonal is ignored and stored as 0.
         charge_slots: Tc, slots spent charging after every arrival.
@@ -45,14 +45,12 @@ class SlottedInstance:
     subareas: int
     horizon: int
     battery: float
-    cover_energy: tuple[float, ...]
-    move_energy: tuple[tuple[float, ...], ...]
+    cover_energy: Any
+    move_energy: Any
     charge_slots: int
     mode: Mode = "horizon"
     max_uavs: int | None = None
     name: str = "unnamed"
-    _cover: np.ndarray = field(init=False, repr=False, compare=False)
-    _move: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = self.subareas
@@ -66,37 +64,51 @@ class SlottedInstance:
             raise InputError("mode", self.mode, 'must be "horizon" or "periodic"')
         if self.max_uavs is not None:
             _check_int("max_uavs", self.max_uavs, minimum=1)
-        if len(self.cover_energy) != n + 1:
+        try:
+            cover = np.array(self.cover_energy, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InputError("cover_energy", self.cover_energy, "must be numbers") from None
+        if cover.shape != (n + 1,):
             raise InputError("cover_energy", self.cover_energy, f"needs {n + 1} entries (index 0 unused)")
-        for j in range(1, n + 1):
-            _check_number(f"cover_energy[{j}]", self.cover_energy[j])
-            if self.cover_energy[j] <= 0:
-                raise InputError(f"cover_energy[{j}]", self.cover_energy[j], "must be > 0")
-        if len(self.move_energy) != n + 1 or any(len(r) != n + 1 for r in self.move_energy):
-            raise InputError("move_energy", self.move_energy, f"must be {n + 1}x{n + 1}")
-        for i, row in enumerate(self.move_energy):
-            for j, v in enumerate(row):
-                if i != j:
-                    _check_number(f"move_energy[{i}][{j}]", v)
-        cover = np.asarray(self.cover_energy, dtype=float)
         cover[0] = 0.0
-        move = np.asarray(self.move_energy, dtype=float)
+        _check_array("cover_energy", cover, offset=0)
+        if (cover[1:] <= 0).any():
+            j = int(np.argmax(cover[1:] <= 0)) + 1
+            raise InputError(f"cover_energy[{j}]", float(cover[j]), "must be > 0")
+        try:
+            move = np.array(self.move_energy, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError("move_energy", self.move_energy, f"must be {n + 1}x{n + 1} numbers") from None
+        if move.shape != (n + 1, n + 1):
+            raise InputError("move_energy", self.move_energy, f"must be {n + 1}x{n + 1}")
         np.fill_diagonal(move, 0.0)
+        _check_array("move_energy", move)
         cover.setflags(write=False)
         move.setflags(write=False)
-        object.__setattr__(self, "_cover", cover)
-        object.__setattr__(self, "_move", move)
+        object.__setattr__(self, "cover_energy", cover)
+        object.__setattr__(self, "move_energy", move)
+        object.__setattr__(self, "battery", float(self.battery))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SlottedInstance):
+            return NotImplemented
+        same = ("subareas", "horizon", "battery", "charge_slots", "mode", "max_uavs", "name")
+        return all(getattr(self, k) == getattr(other, k) for k in same) and (
+            np.array_equal(self.cover, other.cover) and np.array_equal(self.move, other.move)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
 
     # -- derived views -------------------------------------------------------
     @property
     def cover(self) -> np.ndarray:
         """Cover energies as a read-only array indexed by location (0 unused)."""
-        return self._cover
+        return self.cover_energy  # type: ignore[no-any-return]
 
     @property
     def move(self) -> np.ndarray:
         """Move energies as a read-only (N+1)x(N+1) array."""
-        return self._move
+        return self.move_energy  # type: ignore[no-any-return]
 
     @property
     def slots(self) -> int:
@@ -245,6 +257,16 @@ def _check_number(name: str, value: Any) -> None:
         raise InputError(name, value, "must be finite")
     if value < 0:
         raise InputError(name, value, "must be >= 0")
+
+
+def _check_array(name: str, values: np.ndarray, offset: int = 0) -> None:
+    """Vectorised finite / non-negative check naming the first bad entry."""
+    bad = ~np.isfinite(values) | (values < 0)
+    if bad.any():
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        where = "".join(f"[{i + offset}]" for i in idx)
+        v = float(values[idx])
+        raise InputError(f"{name}{where}", v, "must be finite" if not np.isfinite(v) else "must be >= 0")
 
 
 def _num(v: Any) -> Any:

@@ -16,11 +16,14 @@ from .builder import build_cycles
 from .discretize import discretize
 from .errors import InputError
 from .heuristics import cycles as cyc
+from .heuristics import spares
 from .instance import SlottedInstance
 from .physical import PhysicalInstance
 from .result import Result
+from .schedule import Schedule
+from .verify import verify
 
-HEURISTICS = ("sm", "cle")
+HEURISTICS = ("sm", "cle", "spares", "cycles-opt")
 EXACT = ("milp",)
 METHODS = HEURISTICS + EXACT
 
@@ -75,10 +78,63 @@ def run_cycle_heuristic(method: str, instance: SlottedInstance | PhysicalInstanc
     )
 
 
+def _result(method: str, inst: SlottedInstance, schedule: Schedule, elapsed: float, extras: dict[str, Any]) -> Result:
+    """A heuristic's Result: the verifier recomputes the fleet; a cheap bound may certify it."""
+    report = verify(inst, schedule)
+    bound = proven_bound(inst)
+    fleet = report.fleet
+    return Result(
+        instance=inst.name,
+        method=method,
+        status="optimal" if report.ok and bound is not None and bound >= fleet else "feasible",
+        uavs=fleet if report.ok else None,
+        subareas=inst.subareas,
+        bound=bound,
+        time_s=elapsed,
+        verified=report.ok,
+        schedule=schedule,
+        report=report,
+        message="" if report.ok else f"BUG: the verifier rejects the {method} schedule",
+        extras=extras,
+    )
+
+
+def run_spares(instance: SlottedInstance | PhysicalInstance) -> Result:
+    start = time.perf_counter()
+    inst = slotted(instance)
+    p = spares.plan(inst)
+    schedule = spares.build(inst, p)
+    extras = {"predicted_uavs": inst.subareas + p.peak, "max_dwell_slots": max(p.dwell[1:])}
+    return _result("spares", inst, schedule, time.perf_counter() - start, extras)
+
+
+def run_cycles_opt(instance: SlottedInstance | PhysicalInstance) -> Result:
+    start = time.perf_counter()
+    from .heuristics import cycles_opt  # its set partitioning runs in HiGHS
+
+    inst = slotted(instance)
+    out = cycles_opt.run(inst)
+    extras: dict[str, Any] = {
+        "cycles": [
+            {"subareas": list(b.subareas), "spares": b.spares, "slotted_spares": b.spares, "dwell_slots": b.dwell_slots}
+            for b in out.built.cycles
+        ],
+        "candidates": out.candidates,
+        "optimal_among": "all cycle partitions" if out.exhaustive else "the generated candidate cycles",
+    }
+    if out.built.notes:
+        extras["notes"] = list(out.built.notes)
+    return _result("cycles-opt", inst, out.built.schedule, time.perf_counter() - start, extras)
+
+
 def solve(instance: SlottedInstance | PhysicalInstance, method: str, **options: Any) -> Result:
     """Run ``method`` on ``instance``; see the CLI for the options."""
-    if method in HEURISTICS:
+    if method in ("sm", "cle"):
         return run_cycle_heuristic(method, instance)
+    if method == "spares":
+        return run_spares(instance)
+    if method == "cycles-opt":
+        return run_cycles_opt(instance)
     if method == "milp":
         from .solver import solve_milp  # the solver layer is imported only here
 

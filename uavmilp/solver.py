@@ -10,9 +10,7 @@ plain numbers and a verified :class:`~uavmilp.schedule.Schedule`.
 from __future__ import annotations
 
 import math
-import os
 import re
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,11 +28,10 @@ except ImportError:  # pragma: no cover
     _MIXED = {"mixed_form": True}
 
 from .bounds import combinatorial_bound
-from .builder import build_cycles
 from .errors import InputError
-from .heuristics import cycles as cyc
 from .instance import SlottedInstance
 from .milp import paper
+from .milp.highs import new_highs
 from .result import Result, Status
 from .schedule import Schedule
 from .verify import verify
@@ -48,17 +45,25 @@ class WarmStart:
     schedule: Schedule
 
 
-def best_heuristic_schedule(instance: SlottedInstance) -> WarmStart | None:
-    """The smallest verified heuristic schedule (CLE or SM), or None."""
+def best_heuristic_schedule(instance: SlottedInstance, only: str | None = None) -> WarmStart | None:
+    """The smallest verified heuristic schedule (spares, cycles-opt, CLE, SM), or None.
+
+    ``only`` restricts the warm start to one method (for ablations)."""
+    from .methods import solve as run_method  # the heuristics need no solver layer
+
+    methods = ["spares", "cle", "sm"]
+    if instance.subareas <= 12:
+        methods.insert(1, "cycles-opt")
+    if only is not None:
+        methods = [only]
     best: WarmStart | None = None
-    for method in ("cle", "sm"):
+    for method in methods:
         try:
-            sol = cyc.run(method, instance)
-            built = build_cycles(instance, [c.subareas for c in sol.cycles])
+            r = run_method(instance, method)
         except (InputError, RuntimeError):
             continue
-        if built.report.ok and (best is None or built.report.fleet < best.schedule.fleet):
-            best = WarmStart(method, built.schedule)
+        if r.verified and r.schedule is not None and (best is None or r.schedule.fleet < best.schedule.fleet):
+            best = WarmStart(method, r.schedule)
     return best
 
 
@@ -83,7 +88,7 @@ def _compile(model: Any, verbose: bool) -> tuple[_Compiled, Any]:
     row_hi = np.where(kinds >= 0, rhs, math.inf)  # UPPER (1) and EQUALITY (0) bound above
     cost = np.asarray(info.c.todense()).ravel() if info.c.shape[0] else np.zeros(ncol)
     offset = float(info.c_offset[0]) if len(info.c_offset) else 0.0
-    h = _new_highs()
+    h = new_highs()
     h.setOptionValue("output_flag", bool(verbose))
     h.passModel(
         ncol,
@@ -104,21 +109,6 @@ def _compile(model: Any, verbose: bool) -> tuple[_Compiled, Any]:
     )
     keys = [(v.parent_component().local_name, v.index()) for v in info.columns]
     return _Compiled(h, keys, ncol, nrow), info
-
-
-def _new_highs() -> highspy.Highs:
-    """A Highs instance; its once-per-process banner would go to stdout and
-    spoil ``--json``, so stdout is closed while the first one is made."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        return highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
 
 
 class _Progress:
@@ -155,7 +145,7 @@ def solve_milp(
     time_limit: float | None = None,
     gap: float | None = None,
     threads: int | None = None,
-    warm_start: bool = True,
+    warm_start: bool | str = True,
     symmetry: bool = True,
     verbose: bool = False,
     progress: IO[str] | None = None,
@@ -165,7 +155,10 @@ def solve_milp(
     start = time.perf_counter()
     extras: dict[str, Any] = {"formulation": formulation}
     cheap = combinatorial_bound(instance)
-    warm = best_heuristic_schedule(instance) if warm_start else None
+    if isinstance(warm_start, str):
+        warm = best_heuristic_schedule(instance, only=warm_start)
+    else:
+        warm = best_heuristic_schedule(instance) if warm_start else None
     try:
         return _solve(
             instance,

@@ -1,0 +1,78 @@
+"""Pyomo -> HiGHS hand-off routes, timed on the same models.
+
+    python benchmarks/handoff.py
+
+Routes:
+* ``compiler``: Pyomo's LinearStandardFormCompiler, then highspy passModel
+  (the route uavmilp uses; it also takes a full MIP start with setSolution);
+* ``appsi``: Pyomo's appsi_highs ``set_instance`` (persistent interface);
+* ``passModel only``: the compiled arrays handed to highspy again, the floor
+  any route pays.
+
+Each route is run three times per model and the best time is printed, with
+its ratio to the ``passModel only`` floor.
+"""
+
+from __future__ import annotations
+
+import time
+
+import pandas as pd
+from pyomo.contrib import appsi
+
+from uavmilp import uniform_instance
+from uavmilp.milp.paper import build_paper_model
+from uavmilp.solver import _compile
+
+
+def best(fn, repeat=3):
+    out = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t)
+    return min(out)
+
+
+def main() -> None:
+    rows = []
+    for n, horizon, uavs in ((4, 12, 8), (4, 24, 8), (9, 30, 16)):
+        inst = uniform_instance(n, horizon, 10, 1, 1, 2)
+        t = time.perf_counter()
+        model = build_paper_model(inst, uavs)
+        build = time.perf_counter() - t
+        compiled, info = _compile(model, False)
+        a = info.A.tocsc()
+
+        def pass_only(compiled=compiled, a=a):
+            h = compiled.highs.__class__()
+            h.setOptionValue("output_flag", False)
+            lp = compiled.highs.getLp()
+            h.passModel(lp)
+
+        t_compiler = best(lambda model=model: _compile(model, False))
+        t_pass = best(pass_only)
+
+        def via_appsi(model=model):
+            s = appsi.solvers.Highs()
+            s.set_instance(model)
+
+        t_appsi = best(via_appsi)
+        rows.append(
+            {
+                "instance": f"N={n} T={horizon} U={uavs}",
+                "vars": compiled.columns,
+                "rows": compiled.rows,
+                "nnz": int(a.nnz),
+                "pyomo build_s": round(build, 3),
+                "compiler+passModel_s": round(t_compiler, 3),
+                "appsi set_instance_s": round(t_appsi, 3),
+                "passModel only_s": round(t_pass, 4),
+                "compiler/appsi": round(t_compiler / t_appsi, 2),
+            }
+        )
+    print(pd.DataFrame(rows).to_markdown(index=False))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,165 @@
+"""Optimal cycle partitioning (``cycles-opt``) within the paper's cycle family.
+
+Candidate cycles are every subset (N <= 16, with the cheapest visiting order
+by Held-Karp) or, for larger N, the subsets of size <= 4 among each subarea's
+nearest neighbours (cheapest order by enumeration), plus CLE's own cycles and
+every single subarea. A cycle's cost is the number of UAVs its slotted
+hand-off schedule uses (builder.cycle_rows) at the largest dwell its energy
+allows. A set-partitioning MILP in HiGHS picks the cheapest partition.
+
+Costs are checked lazily: the chosen cycles are built and verified; a cycle
+whose dwell the builder had to lower gets its true (higher) cost and the
+partition is solved again, until every chosen cost is the verified one. The
+result is then optimal among the candidates' cycle schedules.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from ..builder import BuiltSchedule, build_cycles, cycle_rows, max_dwell
+from ..errors import InputError
+from ..instance import SlottedInstance
+from ..milp.partition import solve_partition
+from . import cycles as cyc
+
+EXHAUSTIVE_MAX_N = 16
+
+
+@dataclass(frozen=True)
+class CyclesOptResult:
+    built: BuiltSchedule
+    candidates: int
+    exhaustive: bool
+    rounds: int
+
+
+def _travel(instance: SlottedInstance, path: tuple[int, ...]) -> float:
+    stops = (0, *path, 0)
+    return float(sum(instance.move[a, b] for a, b in itertools.pairwise(stops)))
+
+
+def cheapest_orders(instance: SlottedInstance) -> dict[frozenset[int], tuple[int, ...]]:
+    """Held-Karp over all subsets: the least-energy order station -> subset ->
+    station, kept only for subsets a UAV can fly while covering each one slot."""
+    n, mv = instance.subareas, instance.move
+    full = 1 << n
+    inner = mv[1:, 1:].copy()
+    np.fill_diagonal(inner, np.inf)
+    cost = np.full((full, n), np.inf)
+    parent = np.full((full, n), -1, dtype=np.int64)
+    idx = np.arange(n)
+    bits = 1 << idx
+    cost[bits, idx] = mv[0, 1:]
+    for mask in range(1, full):
+        c = cost[mask]
+        if not np.isfinite(c).any():
+            continue
+        total = c[:, None] + inner
+        arg = np.argmin(total, axis=0)
+        val = total[arg, idx]
+        free = (mask & bits) == 0
+        nxt = idx[free]
+        new = mask | bits[free]
+        better = val[free] < cost[new, nxt]
+        cost[new[better], nxt[better]] = val[free][better]
+        parent[new[better], nxt[better]] = arg[free][better]
+    back = mv[1:, 0]
+    with_back = cost + back[None, :]
+    best_last = np.argmin(with_back, axis=1)
+    travel = with_back[np.arange(full), best_last]
+    cover_sum = np.zeros(full)
+    masks = np.arange(full)
+    for j in range(n):
+        cover_sum += np.where(masks & bits[j], instance.cover[j + 1], 0.0)
+    feasible = np.nonzero(instance.battery - travel >= cover_sum - 1e-9)[0]
+    out: dict[frozenset[int], tuple[int, ...]] = {}
+    for mask in feasible.tolist():
+        if mask == 0:
+            continue
+        last, m, path = int(best_last[mask]), mask, []
+        while last >= 0:
+            path.append(last + 1)
+            prev = int(parent[m, last])
+            m &= ~(1 << last)
+            last = prev
+        out[frozenset(path)] = tuple(reversed(path))
+    return out
+
+
+def neighbourhood_orders(
+    instance: SlottedInstance, size: int = 4, near: int = 7
+) -> dict[frozenset[int], tuple[int, ...]]:
+    """Subsets of size <= ``size`` among each subarea's ``near`` nearest, best order."""
+    n, mv = instance.subareas, instance.move
+    out: dict[frozenset[int], tuple[int, ...]] = {}
+    for j in range(1, n + 1):
+        others = [int(k) for k in np.argsort(mv[j, 1:], kind="stable") + 1 if k != j][: near - 1]
+        for r in range(0, size):
+            for rest in itertools.combinations(others, r):
+                key = frozenset((j, *rest))
+                if key in out:
+                    continue
+                out[key] = min(itertools.permutations(key), key=lambda p: (_travel(instance, p), p))
+    return out
+
+
+def run(instance: SlottedInstance) -> CyclesOptResult:
+    n = instance.subareas
+    exhaustive = n <= EXHAUSTIVE_MAX_N
+    orders = cheapest_orders(instance) if exhaustive else neighbourhood_orders(instance)
+    for j in range(1, n + 1):
+        orders.setdefault(frozenset((j,)), (j,))
+
+    @cache
+    def rows_for(size: int, dwell: int) -> int:
+        # The hand-off rotation's row count depends on n and D only.
+        return cycle_rows(instance, tuple(range(1, size + 1)), dwell)[0].shape[0]
+
+    columns: list[tuple[int, ...]] = []
+    costs: list[float] = []
+    single: dict[int, float] = {}
+    for j in range(1, n + 1):
+        d = max_dwell(instance, (j,))
+        single[j] = float(rows_for(1, d)) if d >= 1 else float("inf")
+    # best[S]: cheapest known cover of S by candidate cycles. A cycle that costs
+    # no less than best[S - j] + single[j] for some j is dominated and dropped.
+    best: dict[frozenset[int], float] = {}
+    for key, path in sorted(orders.items(), key=lambda kv: len(kv[0])):
+        d = max_dwell(instance, path)
+        cost = float(rows_for(len(path), d)) if d >= 1 else float("inf")
+        split = min((best.get(key - {j}, float("inf")) + single[j] for j in key), default=float("inf"))
+        best[key] = min(cost, split) if len(key) > 1 else cost
+        if d < 1 or (len(key) > 1 and cost >= split):
+            continue
+        columns.append(path)
+        costs.append(cost)
+    try:  # CLE's own cycles compete too, at their verified cost
+        cle = cyc.run("cle", instance)
+        cle_built = build_cycles(instance, [c.subareas for c in cle.cycles])
+        for b in cle_built.cycles:
+            columns.append(b.subareas)
+            costs.append(float(b.rows))
+    except InputError:
+        pass
+    exact: set[int] = set()
+    rounds = 0
+    while True:
+        rounds += 1
+        try:
+            chosen = solve_partition(n, columns, costs)
+        except RuntimeError:
+            raise InputError("battery", instance.battery, "no partition into feasible cycles exists") from None
+        built = build_cycles(instance, [columns[c] for c in chosen])
+        changed = False
+        for c, b in zip(chosen, built.cycles):
+            exact.add(c)
+            if b.rows != costs[c]:
+                costs[c] = float(b.rows)
+                changed = True
+        if not changed:
+            return CyclesOptResult(built, len(columns), exhaustive, rounds)

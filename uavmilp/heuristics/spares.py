@@ -1,0 +1,155 @@
+"""Shared spares: direct relief from the station out of one pool (``spares``).
+
+After Arribas, Cholvi & Mancuso (IEEE T-RO 2023) and Hartuv, Agmon & Kraus
+(AAMAS 2018). Every subarea j is covered in blocks of at most
+D_j = floor((E - e_0j - e_j0) / c_j) slots; a relief UAV flies 0 -> j in slot
+r, covers from r + 1, and the relieved one flies home in r + 1, charges, and
+may leave again in r + Tc + 2. The UAVs beyond N that this needs are the
+largest number of relief departures in any Tc + 2 consecutive slots, so the
+first blocks are staggered to keep that peak low: subareas are placed one by
+one (most frequent relief first), each at the offset that least raises the
+peak. With equal D the peak is ceil(N (Tc + 2) / D), the optimal rotation's
+N + ceil(N (c + 2g) / (f - 2g)) in slots.
+
+The schedule is built explicitly (FIFO pool) and verified by the caller.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..instance import SlottedInstance
+from ..schedule import CHARGE, COVER, MOVE, Schedule
+
+
+@dataclass(frozen=True)
+class SparesPlan:
+    """First-block lengths (offsets) and dwell per subarea, index 0 unused."""
+
+    dwell: tuple[int, ...]
+    offset: tuple[int, ...]
+    peak: int  # predicted UAVs beyond N
+
+
+def direct_dwell(instance: SlottedInstance) -> np.ndarray:
+    d = np.array([instance.direct_cover_slots(j) for j in range(1, instance.subareas + 1)], dtype=np.int64)
+    bad = np.nonzero(d < 1)[0]
+    if bad.size:
+        j = int(bad[0]) + 1
+        raise InputError(
+            "battery",
+            instance.battery,
+            f"subarea {j} cannot be relieved directly: 0->{j}->0 plus one cover slot needs "
+            f"{instance.move[0, j] + instance.move[j, 0] + instance.cover[j]:.6g}",
+        )
+    return d
+
+
+def relief_times(offset: int, dwell: int, last: int) -> np.ndarray:
+    """Departure slots of the relief UAVs of one subarea: offset, offset + D, ... <= last."""
+    if offset > last:
+        return np.zeros(0, dtype=np.int64)
+    return np.arange(offset, last + 1, dwell, dtype=np.int64)
+
+
+def _load(times_per_subarea: list[np.ndarray], size: int, window: int) -> np.ndarray:
+    add = np.zeros(size, dtype=np.int64)
+    for times in times_per_subarea:
+        np.add.at(add, times, 1)
+        np.add.at(add, times + window, -1)
+    return np.cumsum(add)
+
+
+def plan(instance: SlottedInstance) -> SparesPlan:
+    """Stagger the first blocks so that the relief peak stays low.
+
+    Two staggerings are tried and the lower peak kept: an even spread (subarea
+    k of N, by dwell, starts its rotation k*D/N slots early, the optimal
+    rotation for equal D) and a greedy one that places subareas one by one at
+    the offset that least raises the peak (for unequal D).
+    """
+    n, t_end, window = instance.subareas, instance.horizon, instance.charge_slots + 2
+    d = direct_dwell(instance)
+    last = t_end - 2  # a relief leaving in T-1 would cover nothing
+    size = t_end + window + 1
+    order = sorted(range(1, n + 1), key=lambda j: (d[j - 1], j))
+
+    spread = np.zeros(n + 1, dtype=np.int64)
+    for k, j in enumerate(order):
+        dj = int(d[j - 1])
+        spread[j] = dj - (k * dj) // n
+    spread_load = _load([relief_times(int(spread[j]), int(d[j - 1]), last) for j in order], size, window)
+
+    load = np.zeros(size, dtype=np.int64)
+    greedy = np.zeros(n + 1, dtype=np.int64)
+    for j in order:
+        dj = int(d[j - 1])
+        best = None
+        for o in range(dj, 0, -1):  # longer first blocks first: fewer reliefs
+            times = relief_times(o, dj, last)
+            new = load + _load([times], size, window)
+            score = (int(new.max()), int((new * new).sum()), int(times.size))
+            if best is None or score < best[0]:
+                best = (score, o, new)
+        assert best is not None
+        greedy[j], load = best[1], best[2]
+    if int(spread_load.max()) <= int(load.max()):
+        greedy, load = spread, spread_load
+    return SparesPlan(tuple([0, *d.tolist()]), tuple(greedy.tolist()), int(load.max()))
+
+
+def build(instance: SlottedInstance, p: SparesPlan) -> Schedule:
+    """The explicit schedule of a plan: N first UAVs, then FIFO reliefs."""
+    n, t_end, tc = instance.subareas, instance.horizon, instance.charge_slots
+    s = t_end + 1
+    last = t_end - 2
+    kind = np.zeros((n + 2 * n + 8, s), dtype=np.int8)
+    src = np.zeros_like(kind, dtype=np.int32)
+    dst = np.zeros_like(kind, dtype=np.int32)
+    rows = 0
+
+    def new_row() -> int:
+        nonlocal rows, kind, src, dst
+        if rows == kind.shape[0]:
+            kind = np.vstack([kind, np.zeros_like(kind)])
+            src = np.vstack([src, np.zeros_like(src)])
+            dst = np.vstack([dst, np.zeros_like(dst)])
+        rows += 1
+        return rows - 1
+
+    events: list[tuple[int, int]] = []  # (departure slot, subarea)
+    holder = np.zeros(n + 1, dtype=np.int64)
+    for j in range(1, n + 1):
+        m = new_row()
+        holder[j] = m
+        kind[m, 0], src[m, 0], dst[m, 0] = MOVE, 0, j
+        events += [(int(r), j) for r in relief_times(p.offset[j], p.dwell[j], last)]
+    events.sort()
+    start_cover = np.ones(n + 1, dtype=np.int64)  # slot the holder started covering
+    ready: list[tuple[int, int]] = []
+    for r, j in events:
+        m = heapq.heappop(ready)[1] if ready and ready[0][0] <= r else new_row()
+        old = int(holder[j])
+        kind[old, start_cover[j] : r + 1] = COVER
+        src[old, start_cover[j] : r + 1] = j
+        kind[old, r + 1], src[old, r + 1], dst[old, r + 1] = MOVE, j, 0
+        kind[old, r + 2 : min(r + 2 + tc, s)] = CHARGE
+        heapq.heappush(ready, (r + tc + 2, old))
+        kind[m, r], src[m, r], dst[m, r] = MOVE, 0, j
+        holder[j], start_cover[j] = m, r + 1
+    for j in range(1, n + 1):
+        m = int(holder[j])
+        kind[m, start_cover[j] : t_end] = COVER
+        src[m, start_cover[j] : t_end] = j
+        kind[m, t_end], src[m, t_end], dst[m, t_end] = MOVE, j, 0
+    return Schedule(kind[:rows], src[:rows], dst[:rows], instance.name)
+
+
+def uniform_fleet(subareas: int, dwell: int, charge_slots: int) -> int:
+    """Steady-state optimum with equal dwell: N + ceil(N (Tc + 2) / D)."""
+    return subareas + math.ceil(subareas * (charge_slots + 2) / dwell)
