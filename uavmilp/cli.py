@@ -45,6 +45,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--no-warm-start", action="store_true", help="MILP without the heuristic warm start")
     s.add_argument("--no-symmetry", action="store_true", help="MILP without symmetry breakers")
     s.add_argument("--verbose", action="store_true", help="show the HiGHS log on stderr")
+    s.add_argument(
+        "--force-solve", action="store_true", help="solve the MILP even when a heuristic already meets the bound"
+    )
 
     v = sub.add_parser("verify", help="check a schedule against an instance")
     v.add_argument("instance")
@@ -91,6 +94,7 @@ def _solve(args: argparse.Namespace) -> int:
         options["warm_start"] = not args.no_warm_start
         options["symmetry"] = not args.no_symmetry
         options["verbose"] = args.verbose
+        options["force"] = args.force_solve
         options["progress"] = sys.stderr
     result = solve(instance, args.method, **options)
     if args.schedule_out and result.schedule is not None and result.verified:

@@ -150,8 +150,12 @@ def solve_milp(
     verbose: bool = False,
     progress: IO[str] | None = None,
     uavs: int | None = None,
+    force: bool = False,
 ) -> Result:
-    """Solve the instance exactly; never raises for solver trouble."""
+    """Solve the instance exactly; never raises for solver trouble.
+
+    When the warm start's fleet already equals the combinatorial bound it is
+    optimal and no MILP is built, unless ``force`` is set."""
     start = time.perf_counter()
     extras: dict[str, Any] = {"formulation": formulation}
     cheap = combinatorial_bound(instance)
@@ -255,7 +259,7 @@ def _solve(
     extras["uavs_in_model"] = uavs
 
     t0 = time.perf_counter()
-    model = paper.build_paper_model(instance, uavs, symmetry=symmetry)
+    model = paper.build_paper_model(instance, uavs, symmetry=symmetry, fleet_bound=cheap)
     t1 = time.perf_counter()
     compiled, _ = _compile(model, verbose)
     h = compiled.highs

@@ -32,8 +32,13 @@ def _arcs(instance: SlottedInstance, t: int) -> Iterable[tuple[int, int]]:
             yield i, j
 
 
-def build_paper_model(instance: SlottedInstance, uavs: int, symmetry: bool = True) -> pyo.ConcreteModel:
-    """The paper's MILP for ``uavs`` candidate UAVs (an upper bound on the fleet)."""
+def build_paper_model(
+    instance: SlottedInstance, uavs: int, symmetry: bool = True, fleet_bound: int | None = None
+) -> pyo.ConcreteModel:
+    """The paper's MILP for ``uavs`` candidate UAVs (an upper bound on the fleet).
+
+    ``fleet_bound``, a proven lower bound (docs/bounds.md), becomes the valid
+    cut ``fleet_at_least_bound``: HiGHS can then stop as soon as it meets it."""
     if instance.mode != "horizon":
         raise ValueError("the paper formulation is a horizon-mode model")
     n, t_end, tc, e_full = instance.subareas, instance.horizon, instance.charge_slots, instance.battery
@@ -163,6 +168,9 @@ def build_paper_model(instance: SlottedInstance, uavs: int, symmetry: bool = Tru
         return before - used >= 0
 
     mdl.battery_never_negative = pyo.Constraint(mdl.M, mdl.T, rule=battery_never_negative)
+
+    if fleet_bound is not None and fleet_bound <= uavs:
+        mdl.fleet_at_least_bound = pyo.Constraint(expr=sum(mdl.x[m] for m in mdl.M) >= fleet_bound)
 
     if symmetry:
 
