@@ -40,9 +40,14 @@ def _check_against_heuristics(inst, r):
         assert r.uavs <= h.uavs
 
 
+FORMULATIONS = ("paper", "aggregated")
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize("inst", TINY, ids=lambda i: i.name)
-def test_milp_equals_exhaustive_search(inst):
-    r = solve_milp(inst)
+def test_milp_equals_exhaustive_search(inst, formulation):
+    # force: solve the model even where a heuristic already meets the bound
+    r = solve_milp(inst, formulation=formulation, force=True, warm_start="cle")
     assert r.status == "optimal"
     assert r.uavs == min_fleet(inst, limit=7)
     assert r.bound == r.uavs and r.gap == 0
@@ -50,10 +55,17 @@ def test_milp_equals_exhaustive_search(inst):
     _check_against_heuristics(inst, r)
 
 
+def test_shortcut_when_a_heuristic_meets_the_bound():
+    r = solve_milp(uniform_instance(4, 12, 10, 1, 1, 2))
+    assert r.status == "optimal" and r.uavs == 6 and r.certified
+    assert "without a MILP solve" in r.message and "variables" not in r.extras
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize(("horizon", "battery", "tc"), [(6, 4, 0), (9, 4, 1), (10, 6, 3), (3, 3, 0)])
-def test_single_subarea_closed_form(horizon, battery, tc):
+def test_single_subarea_closed_form(horizon, battery, tc, formulation):
     inst = uniform_instance(1, horizon, battery, 1, 1, tc)
-    r = solve_milp(inst)
+    r = solve_milp(inst, formulation=formulation, force=True)
     assert r.status == "optimal" and r.uavs == closed_form_single_subarea(inst)
 
 
@@ -65,14 +77,14 @@ def test_horizon_within_one_battery_needs_n():
 
 def test_symmetry_breakers_and_warm_start_do_not_change_the_optimum():
     inst = uniform_instance(2, 8, 5, 1, 1, 1)
-    base = solve_milp(inst).uavs
-    assert solve_milp(inst, symmetry=False).uavs == base
-    assert solve_milp(inst, warm_start=False).uavs == base
+    base = solve_milp(inst, formulation="paper", force=True).uavs
+    assert solve_milp(inst, formulation="paper", symmetry=False, force=True).uavs == base
+    assert solve_milp(inst, formulation="paper", warm_start=False).uavs == base
 
 
 def test_time_limit_with_incumbent_is_feasible_with_bound():
     inst = uniform_instance(4, 12, 10, 1, 1, 2)
-    r = solve_milp(inst, time_limit=0.2, warm_start="cle")  # CLE: 8 UAVs, the optimum is 6
+    r = solve_milp(inst, formulation="paper", time_limit=0.2, warm_start="cle")  # CLE: 8 UAVs, the optimum is 6
     assert r.status == "feasible"
     assert r.verified and r.bound is not None and r.bound < r.uavs
     assert 0 < r.gap < 1
@@ -80,12 +92,13 @@ def test_time_limit_with_incumbent_is_feasible_with_bound():
 
 def test_time_limit_without_incumbent_is_no_solution():
     inst = uniform_instance(4, 12, 10, 1, 1, 2)
-    r = solve_milp(inst, time_limit=0.0, warm_start=False)
+    r = solve_milp(inst, formulation="paper", time_limit=0.0, warm_start=False)
     assert r.status == "no_solution" and r.uavs is None and not r.verified
 
 
-def test_infeasible_by_fleet_cap():
-    r = solve_milp(uniform_instance(1, 8, 4, 1, 1, 0).with_changes(max_uavs=1))
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_infeasible_by_fleet_cap(formulation):
+    r = solve_milp(uniform_instance(1, 8, 4, 1, 1, 0).with_changes(max_uavs=1), formulation=formulation)
     assert r.status == "infeasible" and r.uavs is None
 
 
@@ -104,7 +117,7 @@ def test_verifier_catches_a_broken_decoding(monkeypatch):
         return real(instance, values, uavs)
 
     monkeypatch.setattr(paper, "decode", drop_a_cover)
-    r = solve_milp(uniform_instance(1, 6, 4, 1, 1, 0))
+    r = solve_milp(uniform_instance(1, 6, 4, 1, 1, 0), formulation="paper", force=True)
     assert r.status == "error" and "BUG" in r.message and not r.verified
 
 
@@ -114,8 +127,8 @@ def test_solver_failure_is_a_status(monkeypatch):
     def boom(*a, **k):
         raise RuntimeError("solver exploded")
 
-    monkeypatch.setattr(solve_mod.paper, "build_paper_model", boom)
-    r = solve_milp(uniform_instance(1, 6, 4, 1, 1, 0))
+    monkeypatch.setattr(solve_mod.aggregated, "build_aggregated_model", boom)
+    r = solve_milp(uniform_instance(1, 6, 4, 1, 1, 0), force=True)
     assert r.status == "error" and "exploded" in r.message
 
 
@@ -124,7 +137,7 @@ def test_small_instances_in_repo_solve_optimally():
 
     for path in sorted((Path(__file__).parent.parent / "instances").glob("tiny-*.json")):
         inst = read_instance(path)
-        r = solve_milp(inst)
+        r = solve_milp(inst, force=True)
         assert r.status == "optimal", path
         _check_against_heuristics(inst, r)
 
@@ -148,7 +161,7 @@ def tiny(draw):
 @given(tiny())
 def test_random_tiny_instances(inst):
     exact = min_fleet(inst, limit=6)
-    r = solve_milp(inst)
+    r = solve_milp(inst, force=True)
     if exact is None:
         assert r.status in ("infeasible", "optimal")
         if r.status == "optimal":

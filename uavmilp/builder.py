@@ -113,8 +113,11 @@ def cycle_rows(instance: SlottedInstance, path: Sequence[int], dwell: int) -> tu
     return np.stack(kinds), np.stack(srcs), np.stack(dsts)
 
 
-def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]]) -> BuiltSchedule:
-    """Schedule every cycle, verify, and lower the dwell of cycles that fail."""
+def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]], period: int | None = None) -> BuiltSchedule:
+    """Schedule every cycle, verify, and lower the dwell of cycles that fail.
+
+    With ``period`` every dwell divides it, so the rotation repeats every
+    ``period`` slots (for periodic schedules, see uavmilp.periodic)."""
     if instance.mode != "horizon":
         raise InputError("mode", instance.mode, "cycle schedules are built in horizon mode")
     seen = sorted(j for p in paths for j in p)
@@ -128,7 +131,7 @@ def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]]) -> B
             raise InputError(
                 "cycles", list(p), "a UAV cannot fly this cycle and cover each subarea for one slot on one battery"
             )
-        dwell.append(d)
+        dwell.append(d if period is None else _dividing(period, d))
     parts: list[tuple[np.ndarray, ...]] = [cycle_rows(instance, p, d) for p, d in zip(paths, dwell)]
     while True:
         kind = np.concatenate([q[0] for q in parts])
@@ -145,8 +148,13 @@ def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]]) -> B
         for c in bad:
             if dwell[c] <= 1:
                 raise RuntimeError(f"cycle {list(paths[c])} fails even with dwell 1: {report.violations[:3]}")
-            dwell[c] -= 1
+            dwell[c] = dwell[c] - 1 if period is None else _dividing(period, dwell[c] - 1)
             notes.append(f"cycle {list(paths[c])}: dwell lowered to {dwell[c]} slots so that its schedule verifies")
             parts[c] = cycle_rows(instance, paths[c], dwell[c])
     built = tuple(BuiltCycle(tuple(p), d, q[0].shape[0]) for p, d, q in zip(paths, dwell, parts))
     return BuiltSchedule(schedule, report, built, tuple(notes))
+
+
+def _dividing(period: int, dwell: int) -> int:
+    """The largest D' <= dwell that divides the period (1 always does)."""
+    return next(d for d in range(min(dwell, period), 0, -1) if period % d == 0)

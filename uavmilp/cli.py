@@ -41,7 +41,19 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--time-limit", type=float, default=None, metavar="S", help="MILP time limit in seconds")
     s.add_argument("--gap", type=float, default=None, metavar="G", help="MILP relative gap to stop at")
     s.add_argument("--threads", type=int, default=None, metavar="N", help="HiGHS threads")
-    s.add_argument("--formulation", choices=("paper",), default="paper", help="MILP formulation")
+    s.add_argument(
+        "--formulation",
+        choices=("aggregated", "paper"),
+        default="aggregated",
+        help="MILP formulation: the symmetry-free flow (default) or the paper's x/y/z",
+    )
+    s.add_argument(
+        "--resolution",
+        type=float,
+        default=None,
+        metavar="E",
+        help="aggregated model: round consumptions up to multiples of E (conservative)",
+    )
     s.add_argument("--no-warm-start", action="store_true", help="MILP without the heuristic warm start")
     s.add_argument("--no-symmetry", action="store_true", help="MILP without symmetry breakers")
     s.add_argument("--verbose", action="store_true", help="show the HiGHS log on stderr")
@@ -91,6 +103,10 @@ def _solve(args: argparse.Namespace) -> int:
                     raise InputError(f"--{key.replace('_', '-')}", value, "must be positive")
                 options[key] = value
         options["formulation"] = args.formulation
+        if args.resolution is not None:
+            if not args.resolution > 0:
+                raise InputError("--resolution", args.resolution, "must be > 0")
+            options["resolution"] = args.resolution
         options["warm_start"] = not args.no_warm_start
         options["symmetry"] = not args.no_symmetry
         options["verbose"] = args.verbose

@@ -12,12 +12,13 @@ import time
 from typing import Any
 
 from .bounds import combinatorial_bound
-from .builder import build_cycles
+from .builder import BuiltSchedule, build_cycles
 from .discretize import discretize
 from .errors import InputError
 from .heuristics import cycles as cyc
 from .heuristics import spares
 from .instance import SlottedInstance
+from .periodic import periodize
 from .physical import PhysicalInstance
 from .result import Result
 from .schedule import Schedule
@@ -41,10 +42,24 @@ def run_cycle_heuristic(method: str, instance: SlottedInstance | PhysicalInstanc
     start = time.perf_counter()
     solution = cyc.run(method, instance)
     slot_inst = slotted(instance)
-    built = build_cycles(slot_inst, [c.subareas for c in solution.cycles])
+    paths = [c.subareas for c in solution.cycles]
+    if slot_inst.mode == "periodic":
+        period = slot_inst.horizon
+        holder: list[BuiltSchedule] = []
+
+        def long_run(long: SlottedInstance) -> Schedule:
+            holder.append(build_cycles(long, paths, period=period))
+            return holder[-1].schedule
+
+        schedule = periodize(slot_inst, long_run)
+        built = holder[-1]
+        report = verify(slot_inst, schedule)
+    else:
+        built = build_cycles(slot_inst, paths)
+        schedule, report = built.schedule, built.report
     elapsed = time.perf_counter() - start
     bound = proven_bound(slot_inst)
-    fleet = built.report.fleet
+    fleet = report.fleet
     cycles = [
         {
             "subareas": list(c.subareas),
@@ -66,14 +81,14 @@ def run_cycle_heuristic(method: str, instance: SlottedInstance | PhysicalInstanc
     return Result(
         instance=slot_inst.name,
         method=method,
-        status="feasible" if bound is None or bound < fleet else "optimal",
-        uavs=fleet,
+        status="optimal" if report.ok and bound is not None and bound >= fleet else "feasible",
+        uavs=fleet if report.ok else None,
         subareas=slot_inst.subareas,
         bound=bound,
         time_s=elapsed,
-        verified=built.report.ok,
-        schedule=built.schedule,
-        report=built.report,
+        verified=report.ok,
+        schedule=schedule,
+        report=report,
         extras=extras,
     )
 
@@ -102,8 +117,11 @@ def _result(method: str, inst: SlottedInstance, schedule: Schedule, elapsed: flo
 def run_spares(instance: SlottedInstance | PhysicalInstance) -> Result:
     start = time.perf_counter()
     inst = slotted(instance)
-    p = spares.plan(inst)
-    schedule = spares.build(inst, p)
+    if inst.mode == "periodic":
+        p, schedule = spares.build_periodic(inst)
+    else:
+        p = spares.plan(inst)
+        schedule = spares.build(inst, p)
     extras = {"predicted_uavs": inst.subareas + p.peak, "max_dwell_slots": max(p.dwell[1:])}
     return _result("spares", inst, schedule, time.perf_counter() - start, extras)
 
@@ -113,6 +131,8 @@ def run_cycles_opt(instance: SlottedInstance | PhysicalInstance) -> Result:
     from .heuristics import cycles_opt  # its set partitioning runs in HiGHS
 
     inst = slotted(instance)
+    if inst.mode != "horizon":
+        raise InputError("mode", inst.mode, "cycles-opt builds horizon-mode schedules only")
     out = cycles_opt.run(inst)
     extras: dict[str, Any] = {
         "cycles": [

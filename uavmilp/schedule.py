@@ -67,7 +67,26 @@ class Schedule:
         object.__setattr__(self, "kind", kind)
         object.__setattr__(self, "src", src)
         object.__setattr__(self, "dst", dst)
-        object.__setattr__(self, "_fleet", int(np.any(kind == MOVE, axis=1).sum()))
+        moves = np.any(kind == MOVE, axis=1)
+        succ = self.successor
+        if self.mode == "periodic" and succ is not None and sorted(succ) == list(range(len(moves))):
+            # A row that idles this period but whose successor chain moves is a
+            # real UAV: count every row of a successor cycle that moves at all.
+            seen = np.zeros(len(moves), dtype=bool)
+            count = 0
+            for r in range(len(moves)):
+                if seen[r]:
+                    continue
+                cycle = []
+                while not seen[r]:
+                    seen[r] = True
+                    cycle.append(r)
+                    r = succ[r]
+                if moves[cycle].any():
+                    count += len(cycle)
+            object.__setattr__(self, "_fleet", count)
+        else:
+            object.__setattr__(self, "_fleet", int(moves.sum()))
 
     @property
     def rows(self) -> int:
@@ -79,7 +98,8 @@ class Schedule:
 
     @property
     def fleet(self) -> int:
-        """Rows that move at least once (SPEC §3 rule 7)."""
+        """Rows that move at least once (SPEC §3 rule 7); in periodic mode every
+        row of a successor cycle in which some row moves (docs/choices.md)."""
         return self._fleet
 
     def without_unused_rows(self) -> Schedule:

@@ -30,13 +30,15 @@ except ImportError:  # pragma: no cover
 from .bounds import combinatorial_bound
 from .errors import InputError
 from .instance import SlottedInstance
-from .milp import paper
+from .milp import aggregated, paper
 from .milp.highs import new_highs
+from .network import build_network, decompose
 from .result import Result, Status
 from .schedule import Schedule
 from .verify import verify
 
 _INT_TOL = 1e-6
+FORMULATIONS = ("aggregated", "paper")
 
 
 @dataclass(frozen=True)
@@ -141,7 +143,8 @@ class _Progress:
 def solve_milp(
     instance: SlottedInstance,
     *,
-    formulation: str = "paper",
+    formulation: str = "aggregated",
+    resolution: float | None = None,
     time_limit: float | None = None,
     gap: float | None = None,
     threads: int | None = None,
@@ -163,15 +166,42 @@ def solve_milp(
         warm = best_heuristic_schedule(instance, only=warm_start)
     else:
         warm = best_heuristic_schedule(instance) if warm_start else None
+    cap = instance.max_uavs
+    if warm is not None and cap is not None and warm.schedule.fleet > cap:
+        extras["warm_start_note"] = f"the {warm.method} schedule needs {warm.schedule.fleet} > max_uavs = {cap}"
+        warm = None
+    if cap is not None and cheap is not None and cheap > cap:
+        extras["bound_source"] = "combinatorial"
+        return _result(
+            instance,
+            "infeasible",
+            None,
+            None,
+            start,
+            False,
+            extras,
+            message=f"the lower bound {cheap} exceeds max_uavs = {cap}",
+        )
+    if warm is not None and cheap is not None and warm.schedule.fleet <= cheap and not force:
+        extras.update(warm_start_method=warm.method, warm_start_uavs=warm.schedule.fleet, bound_source="combinatorial")
+        return _finish(
+            instance,
+            warm.schedule,
+            cheap,
+            start,
+            extras,
+            "optimal",
+            f"the {warm.method} schedule meets the combinatorial bound: optimal without a MILP solve",
+        )
     try:
         return _solve(
             instance,
             formulation,
+            resolution,
             time_limit,
             gap,
             threads,
             warm,
-            warm_start,
             symmetry,
             verbose,
             progress,
@@ -216,11 +246,11 @@ def _result(
 def _solve(
     instance: SlottedInstance,
     formulation: str,
+    resolution: float | None,
     time_limit: float | None,
     gap: float | None,
     threads: int | None,
     warm: WarmStart | None,
-    warm_requested: bool,
     symmetry: bool,
     verbose: bool,
     progress: IO[str] | None,
@@ -229,9 +259,9 @@ def _solve(
     extras: dict[str, Any],
     start: float,
 ) -> Result:
-    if formulation != "paper":
-        raise InputError("formulation", formulation, 'must be "paper"')
-    if instance.mode != "horizon":
+    if formulation not in FORMULATIONS:
+        raise InputError("formulation", formulation, f"must be one of {', '.join(FORMULATIONS)}")
+    if formulation == "paper" and instance.mode != "horizon":
         raise InputError("mode", instance.mode, "the paper formulation solves horizon-mode instances")
     if cheap is None:
         extras["bound_source"] = "combinatorial"
@@ -245,21 +275,59 @@ def _solve(
             extras,
             message="no sortie can cover a single slot: every UAV's battery is too small",
         )
-    # The UAV index set: the warm start's fleet (an upper bound), else a safe cap.
-    cap = instance.max_uavs
-    if uavs is None:
-        if warm is not None:
-            uavs = warm.schedule.fleet if cap is None else min(cap, warm.schedule.fleet)
-        else:
-            # A minimal schedule has no UAV that never covers, so F <= N (T-1).
-            uavs = cap if cap is not None else instance.subareas * (instance.horizon - 1)
     if warm is not None:
         extras["warm_start_method"] = warm.method
         extras["warm_start_uavs"] = warm.schedule.fleet
-    extras["uavs_in_model"] = uavs
-
+    cap = instance.max_uavs
     t0 = time.perf_counter()
-    model = paper.build_paper_model(instance, uavs, symmetry=symmetry, fleet_bound=cheap)
+    if formulation == "paper":
+        # The UAV index set: the warm start's fleet (an upper bound), else a safe cap.
+        if uavs is None:
+            if warm is not None:
+                uavs = warm.schedule.fleet if cap is None else min(cap, warm.schedule.fleet)
+            else:
+                # A minimal schedule has no UAV that never covers, so F <= N (T-1).
+                uavs = cap if cap is not None else instance.subareas * (instance.horizon - 1)
+        extras["uavs_in_model"] = uavs
+        model = paper.build_paper_model(instance, uavs, symmetry=symmetry, fleet_bound=cheap)
+        model_uavs = uavs
+
+        def warm_values(schedule: Schedule) -> dict[tuple[str, Any], float] | None:
+            return paper.warm_start_values(instance, schedule, model_uavs) if schedule.fleet <= model_uavs else None
+
+        def decode(values: dict[tuple[str, Any], float]) -> Schedule:
+            return paper.decode(instance, values, model_uavs)
+    else:
+        net = build_network(instance, resolution)
+        extras["network_states"] = len(net.states)
+        if resolution is not None:
+            extras["resolution"] = resolution
+        upper = None if warm is None else warm.schedule.fleet
+        if cap is not None:
+            upper = cap if upper is None else min(upper, cap)
+        try:
+            model = aggregated.build_aggregated_model(net, fleet_bound=cheap, max_fleet=upper)
+        except aggregated.NoCoverArc as exc:
+            extras["bound_source"] = "network"
+            if resolution is not None:  # rounding made it infeasible; that proves nothing
+                return _result(
+                    instance,
+                    "no_solution",
+                    None,
+                    cheap,
+                    start,
+                    False,
+                    extras,
+                    message=f"{exc} at resolution {resolution}; try a finer one",
+                )
+            return _result(instance, "infeasible", None, None, start, False, extras, message=str(exc))
+
+        def warm_values(schedule: Schedule) -> dict[tuple[str, Any], float] | None:
+            return aggregated.warm_start_values(net, schedule)
+
+        def decode(values: dict[tuple[str, Any], float]) -> Schedule:
+            return decompose(net, aggregated.flows_from_values(net, values))
+
     t1 = time.perf_counter()
     compiled, _ = _compile(model, verbose)
     h = compiled.highs
@@ -270,13 +338,17 @@ def _solve(
     if threads is not None:
         h.setOptionValue("threads", int(threads))
     accepted = None
-    if warm is not None and warm.schedule.fleet <= uavs:
-        values = paper.warm_start_values(instance, warm.schedule, uavs)
-        vec = np.array([values.get(k, 0.0) for k in compiled.keys], dtype=float)
-        missing = sum(1 for k in compiled.keys if k not in values)
-        status = h.setSolution(compiled.columns, np.arange(compiled.columns, dtype=np.int32), vec)
-        accepted = status == highspy.HighsStatus.kOk and missing == 0
-        extras["warm_start_accepted"] = bool(accepted)
+    if warm is not None:
+        values = warm_values(warm.schedule)
+        if values is None:
+            extras["warm_start_accepted"] = False
+            extras["warm_start_note"] = "the warm start does not fit this model (resolution or fleet cap)"
+        else:
+            vec = np.array([values.get(k, 0.0) for k in compiled.keys], dtype=float)
+            missing = sum(1 for k in compiled.keys if k not in values)
+            status = h.setSolution(compiled.columns, np.arange(compiled.columns, dtype=np.int32), vec)
+            accepted = status == highspy.HighsStatus.kOk and missing == 0
+            extras["warm_start_accepted"] = bool(accepted)
     t2 = time.perf_counter()
     extras.update(
         variables=compiled.columns,
@@ -310,6 +382,17 @@ def _solve(
     extras["bound_source"] = "milp" if milp_bound is not None and milp_bound >= cheap else "combinatorial"
     extras["highs_status"] = h.modelStatusToString(model_status)
     MS = highspy.HighsModelStatus
+    if model_status == MS.kInfeasible and resolution is not None and formulation == "aggregated":
+        return _result(
+            instance,
+            "no_solution",
+            None,
+            cheap,
+            start,
+            False,
+            extras,
+            message=f"infeasible at resolution {resolution}; that proves nothing for the instance",
+        )
     if model_status == MS.kInfeasible:
         return _result(
             instance,
@@ -319,7 +402,7 @@ def _solve(
             start,
             False,
             extras,
-            message=f"HiGHS proved the model with {uavs} UAVs infeasible",
+            message="HiGHS proved the model infeasible" + (f" with {uavs} UAVs" if formulation == "paper" else ""),
         )
     if not has_solution:
         status: Status = (
@@ -349,8 +432,7 @@ def _solve(
             message=f"HiGHS ended with {extras['highs_status']} and no solution",
         )
     values_arr = np.asarray(h.getSolution().col_value)
-    values = dict(zip(compiled.keys, values_arr.tolist()))
-    schedule = paper.decode(instance, values, uavs)
+    schedule = decode(dict(zip(compiled.keys, values_arr.tolist())))
     report = verify(instance, schedule)
     if not report.ok:
         extras["violations"] = [str(v) for v in report.violations[:10]]

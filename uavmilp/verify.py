@@ -73,7 +73,6 @@ def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
         return Report(tuple(out), schedule.fleet)
     m_rows, slots = schedule.rows, schedule.slots
     kind, src, dst = schedule.kind, schedule.src, schedule.dst
-    move, cover_e = instance.move, instance.cover
 
     # Initial states: horizon rule 1, or the periodic rows' stated ones.
     loc = np.zeros(m_rows, dtype=np.int64)
@@ -114,29 +113,15 @@ def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
             out.append(Violation("charging", int(m), t, "charge with no charge owed (that slot must be idle)"))
 
         # Rule 5: energy of the action; report once per sortie.
-        ai = np.clip(a, 0, n)
-        bi = np.clip(b, 0, n)
-        energy = np.where(is_cover, cover_e[ai], 0.0) + np.where(is_move, move[ai, bi], 0.0)
-        bat = bat - energy
-        neg = (bat < -tol) & ~depleted
+        drained, loc, bat, owed, done = _transition(instance, loc, bat, owed, k, a, b)
+        neg = (drained < -tol) & ~depleted
         for m in rows[neg]:
-            out.append(Violation("energy", int(m), t, f"battery {bat[m]:.6g} < 0 after {schedule.action(int(m), t)}"))
-        depleted |= neg
+            out.append(
+                Violation("energy", int(m), t, f"battery {drained[m]:.6g} < 0 after {schedule.action(int(m), t)}")
+            )
+        depleted = (depleted | neg) & ~done
         if m_rows:
-            min_bat = min(min_bat, float(bat.min()))
-
-        # State after the slot.
-        charging = (k == CHARGE) & must_charge
-        owed = np.where(charging, owed - 1, owed)
-        done = charging & (owed == 0)
-        loc = np.where(is_move, bi, loc)
-        arrived = is_move & (bi == 0)
-        if tc == 0:
-            done |= arrived
-        else:
-            owed = np.where(arrived, tc, owed)
-        bat = np.where(done, e_full, bat)
-        depleted &= ~done
+            min_bat = min(min_bat, float(drained.min()))
 
     _coverage(instance, schedule, out)
     if periodic:
@@ -146,6 +131,48 @@ def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
             out.append(Violation("end", int(m), slots - 1, f"UAV ends at subarea {loc[m]}, not the station"))
     out.sort(key=lambda v: (RULES.index(v.rule), -1 if v.uav is None else v.uav, -1 if v.slot is None else v.slot))
     return Report(tuple(out), schedule.fleet, min_bat)
+
+
+def _transition(
+    instance: SlottedInstance,
+    loc: np.ndarray,
+    bat: np.ndarray,
+    owed: np.ndarray,
+    k: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One slot for every UAV: (battery after the action's energy, location,
+    battery and charge slots owed after the slot, whether a charge completed)."""
+    n, e_full, tc = instance.subareas, instance.battery, instance.charge_slots
+    ai, bi = np.clip(a, 0, n), np.clip(b, 0, n)
+    is_cover, is_move = k == COVER, k == MOVE
+    energy = np.where(is_cover, instance.cover[ai], 0.0) + np.where(is_move, instance.move[ai, bi], 0.0)
+    drained = bat - energy
+    charging = (k == CHARGE) & (owed > 0)
+    owed = np.where(charging, owed - 1, owed)
+    done = charging & (owed == 0)
+    arrived = is_move & (bi == 0)
+    if tc == 0:
+        done = done | arrived
+    else:
+        owed = np.where(arrived, tc, owed)
+    return drained, np.where(is_move, bi, loc), np.where(done, e_full, drained), owed, done
+
+
+def boundary_states(instance: SlottedInstance, schedule: Schedule) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(location, battery, charge slots owed) of every row at every slot
+    boundary 0..S, replayed with the verifier's own transition (horizon start)."""
+    m = schedule.rows
+    loc = np.zeros(m, dtype=np.int64)
+    bat = np.full(m, instance.battery)
+    owed = np.zeros(m, dtype=np.int64)
+    out = [(loc, bat, owed)]
+    for t in range(schedule.slots):
+        k, a, b = schedule.kind[:, t], schedule.src[:, t].astype(np.int64), schedule.dst[:, t].astype(np.int64)
+        _, loc, bat, owed, _ = _transition(instance, loc, bat, owed, k, a, b)
+        out.append((loc, bat, owed))
+    return out
 
 
 def _coverage(instance: SlottedInstance, schedule: Schedule, out: list[Violation]) -> None:

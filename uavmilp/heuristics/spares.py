@@ -29,11 +29,13 @@ from ..schedule import CHARGE, COVER, MOVE, Schedule
 
 @dataclass(frozen=True)
 class SparesPlan:
-    """First-block lengths (offsets) and dwell per subarea, index 0 unused."""
+    """Per subarea (index 0 unused): the first block's length (offset) and the
+    repeating block lengths after it; the predicted UAVs beyond N."""
 
     dwell: tuple[int, ...]
     offset: tuple[int, ...]
-    peak: int  # predicted UAVs beyond N
+    blocks: tuple[tuple[int, ...], ...]
+    peak: int
 
 
 def direct_dwell(instance: SlottedInstance) -> np.ndarray:
@@ -50,11 +52,24 @@ def direct_dwell(instance: SlottedInstance) -> np.ndarray:
     return d
 
 
-def relief_times(offset: int, dwell: int, last: int) -> np.ndarray:
-    """Departure slots of the relief UAVs of one subarea: offset, offset + D, ... <= last."""
+def relief_times(offset: int, blocks: tuple[int, ...] | int, last: int) -> np.ndarray:
+    """Relief departures of one subarea: offset, then after each block, up to ``last``."""
+    if isinstance(blocks, int):
+        blocks = (blocks,)
     if offset > last:
         return np.zeros(0, dtype=np.int64)
-    return np.arange(offset, last + 1, dwell, dtype=np.int64)
+    period = sum(blocks)
+    reps = (last - offset) // period + 1
+    steps = np.concatenate([[0], np.cumsum(np.tile(blocks, reps))])
+    times = offset + steps
+    return times[times <= last].astype(np.int64)
+
+
+def period_blocks(period: int, dwell: int) -> tuple[int, ...]:
+    """Blocks of at most ``dwell`` slots, as equal as possible, filling one period."""
+    count = -(-period // dwell)
+    base, extra = divmod(period, count)
+    return tuple([base + 1] * extra + [base] * (count - extra))
 
 
 def _load(times_per_subarea: list[np.ndarray], size: int, window: int) -> np.ndarray:
@@ -65,33 +80,38 @@ def _load(times_per_subarea: list[np.ndarray], size: int, window: int) -> np.nda
     return np.cumsum(add)
 
 
-def plan(instance: SlottedInstance) -> SparesPlan:
+def plan(instance: SlottedInstance, horizon: int | None = None) -> SparesPlan:
     """Stagger the first blocks so that the relief peak stays low.
 
     Two staggerings are tried and the lower peak kept: an even spread (subarea
     k of N, by dwell, starts its rotation k*D/N slots early, the optimal
     rotation for equal D) and a greedy one that places subareas one by one at
-    the offset that least raises the peak (for unequal D).
+    the offset that least raises the peak (for unequal D). In periodic mode the
+    blocks fill the period P exactly, so the departures repeat every P slots,
+    and the peak is measured over a long run.
     """
-    n, t_end, window = instance.subareas, instance.horizon, instance.charge_slots + 2
+    n, window = instance.subareas, instance.charge_slots + 2
     d = direct_dwell(instance)
+    periodic = instance.mode == "periodic"
+    blocks = [period_blocks(instance.horizon, int(dj)) if periodic else (int(dj),) for dj in d]
+    t_end = horizon if horizon is not None else (4 * instance.horizon if periodic else instance.horizon)
     last = t_end - 2  # a relief leaving in T-1 would cover nothing
     size = t_end + window + 1
     order = sorted(range(1, n + 1), key=lambda j: (d[j - 1], j))
 
     spread = np.zeros(n + 1, dtype=np.int64)
     for k, j in enumerate(order):
-        dj = int(d[j - 1])
-        spread[j] = dj - (k * dj) // n
-    spread_load = _load([relief_times(int(spread[j]), int(d[j - 1]), last) for j in order], size, window)
+        first = blocks[j - 1][0]
+        spread[j] = first - (k * first) // n
+    spread_load = _load([relief_times(int(spread[j]), blocks[j - 1], last) for j in order], size, window)
 
     load = np.zeros(size, dtype=np.int64)
     greedy = np.zeros(n + 1, dtype=np.int64)
     for j in order:
-        dj = int(d[j - 1])
+        first = blocks[j - 1][0]
         best = None
-        for o in range(dj, 0, -1):  # longer first blocks first: fewer reliefs
-            times = relief_times(o, dj, last)
+        for o in range(first, 0, -1):  # longer first blocks first: fewer reliefs
+            times = relief_times(o, blocks[j - 1], last)
             new = load + _load([times], size, window)
             score = (int(new.max()), int((new * new).sum()), int(times.size))
             if best is None or score < best[0]:
@@ -100,11 +120,13 @@ def plan(instance: SlottedInstance) -> SparesPlan:
         greedy[j], load = best[1], best[2]
     if int(spread_load.max()) <= int(load.max()):
         greedy, load = spread, spread_load
-    return SparesPlan(tuple([0, *d.tolist()]), tuple(greedy.tolist()), int(load.max()))
+    return SparesPlan(
+        tuple([0, *d.tolist()]), tuple(greedy.tolist()), ((0,), *(tuple(b) for b in blocks)), int(load.max())
+    )
 
 
 def build(instance: SlottedInstance, p: SparesPlan) -> Schedule:
-    """The explicit schedule of a plan: N first UAVs, then FIFO reliefs."""
+    """The explicit horizon-mode schedule of a plan: N first UAVs, then FIFO reliefs."""
     n, t_end, tc = instance.subareas, instance.horizon, instance.charge_slots
     s = t_end + 1
     last = t_end - 2
@@ -128,7 +150,7 @@ def build(instance: SlottedInstance, p: SparesPlan) -> Schedule:
         m = new_row()
         holder[j] = m
         kind[m, 0], src[m, 0], dst[m, 0] = MOVE, 0, j
-        events += [(int(r), j) for r in relief_times(p.offset[j], p.dwell[j], last)]
+        events += [(int(r), j) for r in relief_times(p.offset[j], p.blocks[j], last)]
     events.sort()
     start_cover = np.ones(n + 1, dtype=np.int64)  # slot the holder started covering
     ready: list[tuple[int, int]] = []
@@ -148,6 +170,14 @@ def build(instance: SlottedInstance, p: SparesPlan) -> Schedule:
         src[m, start_cover[j] : t_end] = j
         kind[m, t_end], src[m, t_end], dst[m, t_end] = MOVE, j, 0
     return Schedule(kind[:rows], src[:rows], dst[:rows], instance.name)
+
+
+def build_periodic(instance: SlottedInstance) -> tuple[SparesPlan, Schedule]:
+    """A periodic schedule: the P-periodic plan run long, one period cut out."""
+    from ..periodic import periodize
+
+    p = plan(instance)
+    return p, periodize(instance, lambda long: build(long, p))
 
 
 def uniform_fleet(subareas: int, dwell: int, charge_slots: int) -> int:
