@@ -75,6 +75,7 @@ class _Compiled:
     keys: list[tuple[str, Any]]
     columns: int
     rows: int
+    cut_rows: list[int]
 
 
 def _compile(model: Any, verbose: bool) -> tuple[_Compiled, Any]:
@@ -110,7 +111,25 @@ def _compile(model: Any, verbose: bool) -> tuple[_Compiled, Any]:
         integral,
     )
     keys = [(v.parent_component().local_name, v.index()) for v in info.columns]
-    return _Compiled(h, keys, ncol, nrow), info
+    cut_rows = [
+        i for i, r in enumerate(info.rows) if r.constraint.parent_component().local_name == "fleet_at_least_bound"
+    ]
+    return _Compiled(h, keys, ncol, nrow, cut_rows), info
+
+
+def _lp_bound(compiled: _Compiled, time_limit: float | None) -> int | None:
+    """The LP relaxation's optimum (without the bound cut), rounded up: a proven bound."""
+    relax = new_highs()
+    relax.passModel(compiled.highs.getModel())
+    for row in compiled.cut_rows:
+        relax.changeRowBounds(row, -math.inf, math.inf)
+    relax.setOptionValue("solve_relaxation", True)
+    if time_limit is not None:
+        relax.setOptionValue("time_limit", max(1.0, 0.1 * float(time_limit)))
+    relax.run()
+    if relax.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return None
+    return math.ceil(relax.getInfo().objective_function_value - _INT_TOL)
 
 
 class _Progress:
@@ -350,6 +369,10 @@ def _solve(
             accepted = status == highspy.HighsStatus.kOk and missing == 0
             extras["warm_start_accepted"] = bool(accepted)
     t2 = time.perf_counter()
+    lp = _lp_bound(compiled, time_limit)
+    if lp is not None:
+        extras["lp_bound"] = lp
+        cheap = max(cheap, lp)
     extras.update(
         variables=compiled.columns,
         constraints=compiled.rows,
@@ -379,7 +402,12 @@ def _solve(
     milp_bound = math.ceil(dual - _INT_TOL) if math.isfinite(dual) else None
     bound = max(b for b in (milp_bound, cheap) if b is not None)
     extras["milp_dual_bound"] = dual if math.isfinite(dual) else None
-    extras["bound_source"] = "milp" if milp_bound is not None and milp_bound >= cheap else "combinatorial"
+    if milp_bound is not None and milp_bound >= cheap:
+        extras["bound_source"] = "milp"
+    elif extras.get("lp_bound") == cheap:
+        extras["bound_source"] = "lp"
+    else:
+        extras["bound_source"] = "combinatorial"
     extras["highs_status"] = h.modelStatusToString(model_status)
     MS = highspy.HighsModelStatus
     if model_status == MS.kInfeasible and resolution is not None and formulation == "aggregated":

@@ -1,0 +1,72 @@
+from __future__ import annotations
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from uavmilp import InputError, SlottedInstance, solve, uniform_instance
+from uavmilp.bounds import combinatorial_bound, uav_cover_capacity
+from uavmilp.solver import solve_milp
+
+from .exhaustive import min_fleet
+
+
+def test_cover_capacity_by_hand():
+    # sorties of at most 3 covers, 2 slots away between: 10 slots -> 1-3, 6-8 = 6;
+    # 11 slots -> 1-3, 6-8, 11 = 7
+    assert uav_cover_capacity(10, 3, 2) == 6
+    assert uav_cover_capacity(11, 3, 2) == 7
+    assert uav_cover_capacity(2, 3, 2) == 2
+    assert uav_cover_capacity(5, 0, 2) == 0
+
+
+def test_bound_on_target_instance_is_the_optimum():
+    assert combinatorial_bound(uniform_instance(4, 12, 10, 1, 1, 2)) == 6
+
+
+def test_no_sortie_means_no_bound():
+    assert combinatorial_bound(uniform_instance(1, 5, 2, 1, 1, 0)) is None
+
+
+@st.composite
+def tiny(draw):
+    n = draw(st.integers(1, 2))
+    e = [[0.0 if i == j else float(draw(st.integers(0, 2))) for j in range(n + 1)] for i in range(n + 1)]
+    return SlottedInstance(
+        subareas=n,
+        horizon=draw(st.integers(2, 8)),
+        battery=float(draw(st.integers(3, 8))),
+        cover_energy=(0.0, *(float(draw(st.integers(1, 2))) for _ in range(n))),
+        move_energy=e,
+        charge_slots=draw(st.integers(0, 2)),
+        mode=draw(st.sampled_from(["horizon", "periodic"])),
+        name="hyp",
+    )
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tiny())
+def test_bounds_never_exceed_a_verified_fleet(inst):
+    cheap = combinatorial_bound(inst)
+    fleets = []
+    for method in ("spares", "sm", "cle"):
+        try:
+            r = solve(inst, method)
+        except (InputError, RuntimeError):
+            continue
+        assert r.verified
+        fleets.append(r.uavs)
+    exact = solve_milp(inst, force=True)
+    if exact.status == "optimal":
+        fleets.append(exact.uavs)
+        lp = exact.extras.get("lp_bound")
+        assert lp is None or lp <= exact.uavs
+        assert exact.bound <= exact.uavs
+    if inst.mode == "horizon":
+        best = min_fleet(inst, limit=5)
+        if best is not None:
+            fleets.append(best)
+            assert exact.uavs == best
+    if cheap is not None:
+        assert all(cheap <= f for f in fleets)
+    else:
+        assert not fleets
