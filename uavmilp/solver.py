@@ -125,7 +125,7 @@ def _lp_bound(compiled: _Compiled, time_limit: float | None) -> int | None:
         relax.changeRowBounds(row, -math.inf, math.inf)
     relax.setOptionValue("solve_relaxation", True)
     if time_limit is not None:
-        relax.setOptionValue("time_limit", max(1.0, 0.1 * float(time_limit)))
+        relax.setOptionValue("time_limit", float(time_limit))
     relax.run()
     if relax.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None
@@ -228,6 +228,7 @@ def solve_milp(
             cheap,
             extras,
             start,
+            force,
         )
     except InputError:
         raise
@@ -277,6 +278,7 @@ def _solve(
     cheap: int | None,
     extras: dict[str, Any],
     start: float,
+    force: bool = False,
 ) -> Result:
     if formulation not in FORMULATIONS:
         raise InputError("formulation", formulation, f"must be one of {', '.join(FORMULATIONS)}")
@@ -372,7 +374,21 @@ def _solve(
     lp = _lp_bound(compiled, time_limit)
     if lp is not None:
         extras["lp_bound"] = lp
-        cheap = max(cheap, lp)
+        if lp > cheap:
+            cheap = lp
+            for row in compiled.cut_rows:  # tighten the cut: F >= ceil(LP)
+                h.changeRowBounds(row, float(lp), math.inf)
+    if warm is not None and accepted and cheap >= warm.schedule.fleet and not force:
+        extras.update(handoff_s=round(t2 - t1, 4), lp_s=round(time.perf_counter() - t2, 4), bound_source="lp")
+        return _finish(
+            instance,
+            warm.schedule,
+            cheap,
+            start,
+            extras,
+            "optimal",
+            f"the {warm.method} schedule meets the LP bound: optimal without branching",
+        )
     extras.update(
         variables=compiled.columns,
         constraints=compiled.rows,
