@@ -20,7 +20,7 @@ from .errors import InputError
 from .instance import SlottedInstance
 from .io import dumps, read_instance, read_schedule, write_atomic, write_instance
 from .methods import METHODS, slotted, solve
-from .physical import PhysicalInstance
+from .physical import PhysicalInstance, physical_from_dict
 from .result import Result
 from .verify import verify
 
@@ -73,6 +73,47 @@ def _parser() -> argparse.ArgumentParser:
     sh = sub.add_parser("show", help="summarise an instance")
     sh.add_argument("instance")
     sh.add_argument("--json", action="store_true")
+
+    g = sub.add_parser("generate", help="write a seeded instance of a family")
+    g.add_argument("family", choices=("uniform-grid", "grid", "line", "random", "table2"))
+    g.add_argument("-o", "--output", required=True)
+    for name, typ, default in (
+        ("rows", int, 3),
+        ("cols", int, 3),
+        ("n", int, 5),
+        ("horizon", int, 24),
+        ("seed", int, 0),
+        ("side", float, 3.0),
+        ("battery", float, 20.0),
+        ("cover", float, 2.0),
+        ("move-base", float, 1.0),
+        ("move-per-unit", float, 1.0),
+        ("step", float, 1.0),
+        ("charge-slots", int, 2),
+        ("battery-wh", float, 880.0),
+        ("charge-min", float, 5.0),
+        ("slot-min", float, 2.5),
+        ("duration-min", float, 480.0),
+    ):
+        g.add_argument(f"--{name}", type=typ, default=default)
+    g.add_argument("--mode", choices=("horizon", "periodic"), default="horizon")
+
+    sw = sub.add_parser("sweep", help="run methods x instances from a TOML config, resumable")
+    sw.add_argument("config")
+    sw.add_argument("--workers", type=int, default=1, help="local worker processes")
+    sw.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster")
+    sw.add_argument("--no-progress", action="store_true")
+
+    rp = sub.add_parser("report", help="markdown gap report of sweep results")
+    rp.add_argument("results")
+
+    pl = sub.add_parser("plot", help="Gantt chart of a schedule, a cycle map, or a sweep figure")
+    pl.add_argument("file", help="schedule JSON, instance (with --map) or results CSV")
+    pl.add_argument("-o", "--output", required=True, metavar="PNG")
+    pl.add_argument("--instance", help="the instance a schedule belongs to")
+    pl.add_argument("--map", action="store_true", help="draw the cycles (or relief flights) of --method")
+    pl.add_argument("--method", default="cle", choices=("sm", "cle", "spares", "cycles-opt"))
+    pl.add_argument("--title", default=None)
     return p
 
 
@@ -218,7 +259,88 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
-_COMMANDS = {"solve": _solve, "verify": _verify, "discretize": _discretize, "show": _show}
+def _generate(args: argparse.Namespace) -> int:
+    from .generate import Energies, generate, table2
+
+    if args.family == "table2":
+        data = table2(
+            args.rows, args.cols, args.battery_wh, args.charge_min, args.slot_min, args.duration_min, args.mode
+        )
+        physical_from_dict(data)  # validate before writing
+        write_atomic(args.output, dumps(data))
+        return 0
+    en = Energies(args.battery, args.cover, args.move_base, args.move_per_unit, args.step, args.charge_slots)
+    inst = generate(
+        args.family,
+        rows=args.rows,
+        cols=args.cols,
+        n=args.n,
+        side=args.side,
+        horizon=args.horizon,
+        seed=args.seed,
+        mode=args.mode,
+        energies=en,
+    )
+    write_instance(args.output, inst)
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweep import load_config, run_sweep
+
+    if args.workers < 1:
+        raise InputError("--workers", args.workers, "must be >= 1")
+    sweep = load_config(args.config)
+    made = run_sweep(sweep, workers=args.workers, dask_scheduler=args.dask_scheduler, progress=not args.no_progress)
+    print(f"{sweep.name}: {made} runs made, {len(sweep.tasks) - made} already done; results in {sweep.output}")
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from .report import markdown, read_results
+
+    print(markdown(read_results(args.results)))
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from . import plot
+
+    if args.file.endswith(".csv"):
+        from .report import read_results
+
+        df = read_results(args.file)
+        plot.sweep_figure(df, "value", args.title or str(df["sweep"].iloc[0]), args.output)
+        return 0
+    if args.map:
+        raw = read_instance(args.file)
+        if not isinstance(raw, PhysicalInstance):
+            raise InputError("file", args.file, "--map needs a physical instance (it has coordinates)")
+        r = solve(raw, args.method)
+        if "cycles" in r.extras:
+            cycles = [c["subareas"] for c in r.extras["cycles"]]
+        else:  # relief flights: every subarea on its own
+            cycles = [[j] for j in range(1, raw.subareas + 1)]
+        title = args.title or f"{raw.name}: {args.method}, {r.uavs} UAVs (verified)"
+        plot.cycle_map(raw.points_m, cycles, title, args.output)
+        return 0
+    if not args.instance:
+        raise InputError("--instance", None, "a schedule plot needs the instance it belongs to")
+    instance = slotted(read_instance(args.instance))
+    plot.gantt(instance, read_schedule(args.file), args.output)
+    return 0
+
+
+_COMMANDS = {
+    "solve": _solve,
+    "verify": _verify,
+    "discretize": _discretize,
+    "show": _show,
+    "generate": _generate,
+    "sweep": _sweep,
+    "report": _report,
+    "plot": _plot,
+}
 
 if __name__ == "__main__":  # pragma: no cover
     raise SystemExit(main())

@@ -197,7 +197,10 @@ def make_instance(spec: dict[str, Any], seed: int) -> Any:
     fam = spec["family"]
     if fam == "table2":
         keys = {"rows", "cols", "battery_wh", "charge_min", "slot_min", "duration_min", "mode"}
-        return physical_from_dict(table2(**{k: v for k, v in spec.items() if k in keys}))
+        args = {k: v for k, v in spec.items() if k in keys}
+        if "size" in spec:  # a square grid: rows = cols = size
+            args.update(rows=spec["size"], cols=spec["size"])
+        return physical_from_dict(table2(**args))
     en_keys = {"battery", "cover", "move_base", "move_per_unit", "step", "charge_slots"}
     en = Energies(**{k: spec[k] for k in en_keys if k in spec})
     kw = {k: spec[k] for k in ("rows", "cols", "n", "side", "horizon", "mode") if k in spec}

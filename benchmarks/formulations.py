@@ -1,0 +1,209 @@
+"""Aggregated flow model vs the paper's per-UAV model, and the issue's targets.
+
+    python benchmarks/formulations.py [--time-limit 120]
+
+1. Time to the proven optimum on the paper-formulation benchmark instances,
+   both models warm-started by CLE and forced to solve (no shortcut), so the
+   ratio measures the formulations, not the heuristics.
+2. The 3x3 grid with distance-dependent moves over 3+ battery cycles, solved
+   the default way (best heuristic warm start, bounds, then HiGHS).
+3. The paper's 4x4 Table II instance in periodic mode (steady state).
+4. Build + hand-off of the aggregated model through Pyomo against building the
+   same matrix directly with numpy + highspy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from uavmilp import discretize, read_instance, solve, uniform_instance
+from uavmilp.generate import Energies, generate
+from uavmilp.milp.aggregated import build_aggregated_model
+from uavmilp.milp.highs import new_highs
+from uavmilp.network import build_network
+from uavmilp.schedule import COVER
+from uavmilp.solver import _compile, solve_milp
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def grid_instance(horizon: int = 36):
+    en = Energies(battery=10, cover=1, move_base=0.5, move_per_unit=0.5, step=1, charge_slots=2)
+    return generate("grid", rows=3, cols=3, horizon=horizon, energies=en)
+
+
+def direct_highspy(net) -> float:
+    """Build the aggregated matrix with numpy and hand it to highspy."""
+    t = time.perf_counter()
+    n_arcs, n_nodes = len(net.arc_t), len(net.node_t)
+    inst = net.instance
+    rows, cols, vals = [], [], []
+    # conservation rows: in - out = 0 for every interior node
+    interior = np.ones(n_nodes, dtype=bool)
+    if not net.periodic:
+        interior[net.start] = False
+        has_out = np.zeros(n_nodes, dtype=bool)
+        has_out[net.arc_tail] = True
+        interior &= has_out
+    row_of = -np.ones(n_nodes, dtype=np.int64)
+    row_of[interior] = np.arange(interior.sum())
+    a = np.arange(n_arcs)
+    m_in, m_out = row_of[net.arc_head] >= 0, row_of[net.arc_tail] >= 0
+    rows += [row_of[net.arc_head][m_in], row_of[net.arc_tail][m_out]]
+    cols += [a[m_in], a[m_out]]
+    vals += [np.ones(m_in.sum()), -np.ones(m_out.sum())]
+    r0 = int(interior.sum())
+    cover = net.arc_kind == COVER
+    t_req = range(inst.slots) if net.periodic else range(1, inst.horizon)
+    key = net.arc_src * (inst.slots + 1) + net.arc_t
+    wanted = {
+        j * (inst.slots + 1) + t: r0 + k
+        for k, (j, t) in enumerate((j, t) for j in range(1, inst.subareas + 1) for t in t_req)
+    }
+    cov_rows = np.array([wanted.get(int(k), -1) for k in key[cover]])
+    ok = cov_rows >= 0
+    rows.append(cov_rows[ok])
+    cols.append(a[cover][ok])
+    vals.append(np.ones(ok.sum()))
+    n_rows = r0 + len(wanted) + 1
+    fleet_arcs = (net.arc_t == 0) if net.periodic else (net.arc_tail == net.start)
+    rows.append(np.full(fleet_arcs.sum(), n_rows - 1))
+    cols.append(a[fleet_arcs])
+    vals.append(np.ones(fleet_arcs.sum()))
+    rows.append(np.array([n_rows - 1]))
+    cols.append(np.array([n_arcs]))
+    vals.append(np.array([-1.0]))
+    import scipy.sparse as sp
+
+    mat = sp.csc_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n_rows, n_arcs + 1)
+    )
+    lo = np.concatenate([np.zeros(r0), np.ones(len(wanted)), [0.0]])
+    h = new_highs()
+    cost = np.zeros(n_arcs + 1)
+    cost[-1] = 1.0
+    import highspy
+
+    h.passModel(
+        n_arcs + 1,
+        n_rows,
+        int(mat.nnz),
+        int(highspy.MatrixFormat.kColwise),
+        int(highspy.ObjSense.kMinimize),
+        0.0,
+        cost,
+        np.zeros(n_arcs + 1),
+        np.full(n_arcs + 1, np.inf),
+        lo,
+        lo,
+        mat.indptr.astype(np.int32),
+        mat.indices.astype(np.int32),
+        mat.data,
+        np.ones(n_arcs + 1, dtype=np.int32),
+    )
+    return time.perf_counter() - t
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--time-limit", type=float, default=120.0)
+    args = ap.parse_args()
+    tl = args.time_limit
+    solve_milp(uniform_instance(1, 4, 4), force=True)  # imports warmed up
+
+    rows = []
+    cases = [uniform_instance(4, t, 10, 1, 1, 2) for t in (12, 16, 20, 24)] + [
+        uniform_instance(n, 12, 10, 1, 1, 2) for n in (2, 3)
+    ]
+    for inst in cases:
+        out = {"N": inst.subareas, "horizon": inst.horizon}
+        for f in ("paper", "aggregated"):
+            t = time.perf_counter()
+            r = solve_milp(inst, formulation=f, warm_start="cle", force=True, time_limit=tl)
+            out[f"{f}_s"] = round(time.perf_counter() - t, 3)
+            out[f"{f}_status"] = r.status
+            out[f"{f}_uavs"] = r.uavs
+            out[f"{f}_lp"] = r.extras.get("lp_bound")
+        out["speed-up"] = round(out["paper_s"] / out["aggregated_s"], 1)
+        rows.append(out)
+    print("## 1. Time to proven optimum, CLE warm start, both forced to solve\n")
+    print(pd.DataFrame(rows).to_markdown(index=False))
+    print("\n(paper_s of a 'feasible' row is the time limit: no proof within it, so the speed-up is a lower bound)")
+
+    rows = []
+    for horizon in (30, 36, 48):
+        inst = grid_instance(horizon)
+        t = time.perf_counter()
+        r = solve_milp(inst, time_limit=tl)
+        rows.append(
+            {
+                "instance": inst.name,
+                "states": r.extras.get("network_states"),
+                "arcs": r.extras.get("variables"),
+                "seconds": round(time.perf_counter() - t, 2),
+                "status": r.status,
+                "uavs": r.uavs,
+                "bound": r.bound,
+                "bound_source": r.extras.get("bound_source"),
+                "spares": solve(inst, "spares").uavs,
+                "cle": solve(inst, "cle").uavs,
+                "sm": solve(inst, "sm").uavs,
+            }
+        )
+    print("\n## 2. 3x3 grid, distance-dependent moves (battery 10 cover-slots), default solve\n")
+    print(pd.DataFrame(rows).to_markdown(index=False))
+
+    phys = dataclasses.replace(read_instance(ROOT / "instances" / "paper-4x4.json"), mode="periodic")
+    slot = discretize(phys)
+    rows = []
+    for method in ("sm", "cle", "spares", "milp"):
+        t = time.perf_counter()
+        r = solve(slot, method, time_limit=tl) if method == "milp" else solve(slot, method)
+        rows.append(
+            {
+                "method": method,
+                "status": r.status,
+                "uavs (verified)": r.uavs,
+                "paper_uavs": r.extras.get("paper_uavs", ""),
+                "bound": r.bound,
+                "certified": r.certified,
+                "seconds": round(time.perf_counter() - t, 2),
+                "note": r.message,
+            }
+        )
+    print(f"\n## 3. Paper 4x4 (Table II), periodic, period {slot.horizon} slots ({phys.duration_min:g} min)\n")
+    print(pd.DataFrame(rows).to_markdown(index=False))
+
+    rows = []
+    for inst in (
+        uniform_instance(4, 24, 10, 1, 1, 2),
+        grid_instance(36),
+        uniform_instance(9, 48, 20, 1, 1, 2, mode="periodic"),
+    ):
+        net = build_network(inst)
+        t = time.perf_counter()
+        model = build_aggregated_model(net)
+        _compile(model, False)
+        pyomo_s = time.perf_counter() - t
+        direct_s = min(direct_highspy(net) for _ in range(3))
+        rows.append(
+            {
+                "instance": inst.name,
+                "arcs": len(net.arc_t),
+                "pyomo build+handoff_s": round(pyomo_s, 3),
+                "direct numpy+highspy_s": round(direct_s, 3),
+                "ratio": round(pyomo_s / direct_s, 1),
+            }
+        )
+    print("\n## 4. Aggregated model: Pyomo build + hand-off vs the same matrix built directly\n")
+    print(pd.DataFrame(rows).to_markdown(index=False))
+
+
+if __name__ == "__main__":
+    main()

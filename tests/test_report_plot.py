@@ -1,0 +1,91 @@
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+
+from uavmilp import read_instance, solve, uniform_instance
+from uavmilp.cli import main
+from uavmilp.plot import cycle_map, gantt, sweep_figure
+from uavmilp.report import gap_table
+
+
+def test_gap_table_by_hand():
+    # instance a: bounds 5 (milp, fleet 5: certified) -> sm 8 is 37.5 % off;
+    # instance b: best bound 4 -> sm 5 is 20 % off, spares 4 certified.
+    df = pd.DataFrame(
+        [
+            ("a", "f", "sm", 8, 4, 0.1, True),
+            ("a", "f", "milp", 5, 5, 2.0, True),
+            ("b", "f", "sm", 5, 3, 0.3, True),
+            ("b", "f", "spares", 4, 4, 0.2, True),
+            ("b", "f", "milp", None, 4, 9.0, False),
+        ],
+        columns=["instance", "family", "method", "fleet", "bound", "seconds", "verified"],
+    )
+    t = gap_table(df).set_index("method")
+    assert t.loc["sm", "mean_gap_pct"] == round((37.5 + 20.0) / 2, 2)
+    assert t.loc["sm", "max_gap_pct"] == 37.5
+    assert t.loc["sm", "certified"] == 0 and t.loc["milp", "certified"] == 1
+    assert t.loc["spares", "mean_gap_pct"] == 0.0 and t.loc["spares", "certified"] == 1
+    assert t.loc["sm", "median_s"] == 0.2
+    assert "milp" in t.index and t.loc["milp", "runs"] == 1  # the unverified run is left out
+
+
+def test_gantt_axes_hold_the_schedule():
+    inst = uniform_instance(2, 12, 6, 1, 1, 1)
+    r = solve(inst, "spares")
+    fig = gantt(inst, r.schedule)
+    ax, axb = fig.axes
+    assert len(ax.get_yticks()) == r.schedule.rows
+    assert f"{r.uavs} UAVs" in ax.get_title()
+    assert len(axb.get_lines()) == r.schedule.rows  # one battery line per UAV
+    assert min(line.get_ydata().min() for line in axb.get_lines()) >= 0
+
+
+def test_cycle_map_draws_every_cycle(paper_path):
+    phys = read_instance(paper_path)
+    r = solve(phys, "cle")
+    cycles = [c["subareas"] for c in r.extras["cycles"]]
+    fig = cycle_map(phys.points_m, cycles, "t")
+    lines = fig.axes[0].get_lines()
+    assert len(lines) == 5
+    assert lines[0].get_xydata()[0].tolist() == [0.0, 0.0]  # from the station
+
+
+def test_sweep_figure_lines():
+    df = pd.DataFrame(
+        {
+            "method": ["sm", "sm", "cle", "cle"],
+            "value": [1, 2, 1, 2],
+            "additional": [4, 4, 2, 1],
+            "paper_additional": [4, 4, 2, 1],
+            "bound": [5, 5, 5, 4],
+            "N": [4, 4, 4, 4],
+            "verified": [True] * 4,
+            "param": ["battery_wh"] * 4,
+        }
+    )
+    fig = sweep_figure(df, "value", "t")
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "battery_wh"
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert "cle (verified)" in labels and "proven lower bound" in labels
+    cle = next(line for line in ax.get_lines() if line.get_label() == "cle (verified)")
+    assert cle.get_ydata().tolist() == [2, 1]
+
+
+def test_plot_and_generate_cli(tmp_path, capsys, paper_path):
+    inst = tmp_path / "g.json"
+    assert main(["generate", "grid", "--rows", "2", "--cols", "2", "--horizon", "12", "-o", str(inst)]) == 0
+    assert json.loads(inst.read_text())["subareas"] == 4
+    sched = tmp_path / "s.json"
+    assert main(["solve", str(inst), "--method", "spares", "--schedule-out", str(sched)]) == 0
+    png = tmp_path / "g.png"
+    assert main(["plot", str(sched), "--instance", str(inst), "-o", str(png)]) == 0
+    assert png.stat().st_size > 1000
+    assert main(["plot", str(paper_path), "--map", "--method", "cle", "-o", str(tmp_path / "m.png")]) == 0
+    assert main(["plot", str(sched), "-o", str(tmp_path / "x.png")]) == 2  # needs --instance
+    phys = tmp_path / "t2.json"
+    assert main(["generate", "table2", "--rows", "2", "--cols", "2", "-o", str(phys)]) == 0
+    assert read_instance(phys).subareas == 4
