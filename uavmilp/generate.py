@@ -70,6 +70,7 @@ def generate(
     energies: Energies | None = None,
 ) -> SlottedInstance:
     en = energies or Energies()
+    tag = f"P{horizon}" if mode == "periodic" else f"T{horizon}"
     if family == "uniform-grid":
         return uniform_instance(
             rows * cols,
@@ -79,18 +80,18 @@ def generate(
             en.move_base,
             en.charge_slots,
             mode=mode,
-            name=f"uniform-grid-{rows}x{cols}-T{horizon}",
+            name=f"uniform-grid-{rows}x{cols}-{tag}",
         )  # type: ignore[arg-type]
     if family == "grid":
         pts = np.array([(c + 0.5, r + 0.5) for r in range(rows) for c in range(cols)])
-        return _from_points(pts, horizon, en, mode, f"grid-{rows}x{cols}-T{horizon}")
+        return _from_points(pts, horizon, en, mode, f"grid-{rows}x{cols}-{tag}")
     if family == "line":
         pts = np.array([(float(k), 0.0) for k in range(1, n + 1)])
-        return _from_points(pts, horizon, en, mode, f"line-{n}-T{horizon}")
+        return _from_points(pts, horizon, en, mode, f"line-{n}-{tag}")
     if family == "random":
         rng = np.random.default_rng(seed)
         pts = rng.uniform(0.0, side, size=(n, 2))
-        return _from_points(pts, horizon, en, mode, f"random-{n}-s{seed}-T{horizon}")
+        return _from_points(pts, horizon, en, mode, f"random-{n}-s{seed}-{tag}")
     raise InputError("family", family, f"must be one of {', '.join(FAMILIES)}")
 
 

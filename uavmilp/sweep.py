@@ -121,12 +121,9 @@ def load_config(path: str | os.PathLike[str]) -> Sweep:
     for i, spec in enumerate(instances):
         if not isinstance(spec, dict) or ("file" in spec) == ("family" in spec):
             raise InputError(f"instances[{i}]", spec, 'needs exactly one of "file" and "family"')
-        if "file" in spec:
-            spec = dict(
-                spec,
-                file=str((base / spec["file"]).resolve()) if not Path(spec["file"]).is_absolute() else spec["file"],
-            )
         for one, param, value in _expand(spec):
+            if "file" in one and not Path(one["file"]).is_absolute():
+                one = dict(one, file=str((base / one["file"]).resolve()))
             _check_spec(one, i)
             for method, seed in itertools.product(methods, seeds):
                 key = json.dumps({"spec": _portable(one), "method": method, "seed": seed, "milp": milp}, sort_keys=True)
@@ -145,6 +142,7 @@ def _portable(spec: dict[str, Any]) -> dict[str, Any]:
 
 _GEN_KEYS = {
     "family",
+    "size",
     "rows",
     "cols",
     "n",
