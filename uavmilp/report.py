@@ -33,8 +33,10 @@ def gap_table(df: pd.DataFrame) -> pd.DataFrame:
     ok = ok.join(best, on="instance")
     ok["gap_pct"] = 100.0 * (ok["fleet"] - ok["best_bound"]) / ok["fleet"]
     ok["certified_opt"] = ok["fleet"] <= ok["best_bound"]
-    family = ok["family"] if "family" in ok.columns else "all"
-    ok["family"] = family
+    fam = ok["family"].astype(str) if "family" in ok.columns else pd.Series("all", index=ok.index)
+    # Instances read from files: the family is the name's leading words (grid-3x3-T36 -> grid).
+    from_name = ok["instance"].astype(str).str.extract(r"^([a-z]+(?:-[a-z]+)*)", expand=False).fillna("other")
+    ok["family"] = fam.where(fam != "file", from_name)
     table = ok.groupby(["family", "method"]).agg(
         runs=("fleet", "size"),
         mean_gap_pct=("gap_pct", "mean"),

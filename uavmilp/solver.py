@@ -371,6 +371,12 @@ def _solve(
             accepted = status == highspy.HighsStatus.kOk and missing == 0
             extras["warm_start_accepted"] = bool(accepted)
     t2 = time.perf_counter()
+    extras.update(
+        variables=compiled.columns,
+        constraints=compiled.rows,
+        build_s=round(t1 - t0, 4),
+        handoff_s=round(t2 - t1, 4),
+    )
     lp = _lp_bound(compiled, time_limit)
     if lp is not None:
         extras["lp_bound"] = lp
@@ -379,7 +385,7 @@ def _solve(
             for row in compiled.cut_rows:  # tighten the cut: F >= ceil(LP)
                 h.changeRowBounds(row, float(lp), math.inf)
     if warm is not None and accepted and cheap >= warm.schedule.fleet and not force:
-        extras.update(handoff_s=round(t2 - t1, 4), lp_s=round(time.perf_counter() - t2, 4), bound_source="lp")
+        extras.update(lp_s=round(time.perf_counter() - t2, 4), bound_source="lp")
         return _finish(
             instance,
             warm.schedule,
@@ -389,12 +395,6 @@ def _solve(
             "optimal",
             f"the {warm.method} schedule meets the LP bound: optimal without branching",
         )
-    extras.update(
-        variables=compiled.columns,
-        constraints=compiled.rows,
-        build_s=round(t1 - t0, 4),
-        handoff_s=round(t2 - t1, 4),
-    )
     log: list[str] = []
     h.cbLogging.subscribe(lambda e: log.append(e.message))
     tracker = _Progress(progress)

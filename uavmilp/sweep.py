@@ -11,11 +11,13 @@ Runs go to a local process pool (``workers``) or a Dask cluster
 from __future__ import annotations
 
 import csv
+import fcntl
 import hashlib
 import io
 import itertools
 import json
 import os
+import re
 import time
 import tomllib
 from collections.abc import Iterator
@@ -226,6 +228,9 @@ def run_task(task: Task) -> dict[str, Any]:
         inst = make_instance(task.spec, task.seed)
         slot = slotted(inst)
         row.update(instance=slot.name, N=slot.subareas, mode=slot.mode, horizon=slot.horizon)
+        if "file" in task.spec:  # the family is the name's leading words (grid-3x3-T36 -> grid)
+            m = re.match(r"[a-z]+(?:-[a-z]+)*", slot.name)
+            row["family"] = m.group(0) if m else "file"
         opts = dict(task.milp) if task.method == "milp" else {}
         r = solve(inst, task.method, **opts)
         cheap = combinatorial_bound(slot)
@@ -282,10 +287,25 @@ def _line(row: dict[str, Any]) -> str:
 
 
 def run_sweep(sweep: Sweep, workers: int = 1, dask_scheduler: str | None = None, progress: bool = True) -> int:
-    """Run what is not done yet; returns the number of runs made now."""
+    """Run what is not done yet; returns the number of runs made now. One sweep
+    at a time may write a results file (an exclusive lock beside it)."""
+    sweep.output.parent.mkdir(parents=True, exist_ok=True)
+    lock_fd = os.open(f"{sweep.output}.lock", os.O_WRONLY | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(lock_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(lock_fd)
+        raise InputError("output", str(sweep.output), "another sweep is writing these results now") from None
+    try:
+        return _run_locked(sweep, workers, dask_scheduler, progress)
+    finally:
+        fcntl.flock(lock_fd, fcntl.LOCK_UN)
+        os.close(lock_fd)
+
+
+def _run_locked(sweep: Sweep, workers: int, dask_scheduler: str | None, progress: bool) -> int:
     from tqdm import tqdm
 
-    sweep.output.parent.mkdir(parents=True, exist_ok=True)
     done = _done_ids(sweep.output)
     todo = [t for t in sweep.tasks if t.run_id not in done]
     new_file = not sweep.output.exists() or sweep.output.stat().st_size == 0
