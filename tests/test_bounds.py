@@ -1,13 +1,13 @@
 from __future__ import annotations
 
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
-from uavmilp import InputError, SlottedInstance, solve, uniform_instance
+from uavmilp import InputError, solve, uniform_instance
 from uavmilp.bounds import combinatorial_bound, uav_cover_capacity
 from uavmilp.solver import solve_milp
 
 from .exhaustive import min_fleet
+from .strategies import tiny_instances
 
 
 def test_cover_capacity_by_hand():
@@ -27,24 +27,8 @@ def test_no_sortie_means_no_bound():
     assert combinatorial_bound(uniform_instance(1, 5, 2, 1, 1, 0)) is None
 
 
-@st.composite
-def tiny(draw):
-    n = draw(st.integers(1, 2))
-    e = [[0.0 if i == j else float(draw(st.integers(0, 2))) for j in range(n + 1)] for i in range(n + 1)]
-    return SlottedInstance(
-        subareas=n,
-        horizon=draw(st.integers(2, 8)),
-        battery=float(draw(st.integers(3, 8))),
-        cover_energy=(0.0, *(float(draw(st.integers(1, 2))) for _ in range(n))),
-        move_energy=e,
-        charge_slots=draw(st.integers(0, 2)),
-        mode=draw(st.sampled_from(["horizon", "periodic"])),
-        name="hyp",
-    )
-
-
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(tiny())
+@given(tiny_instances(horizon=(2, 8), battery=(3, 8), modes=("horizon", "periodic")))
 def test_bounds_never_exceed_a_verified_fleet(inst):
     cheap = combinatorial_bound(inst)
     fleets = []

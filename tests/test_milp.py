@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from uavmilp import SlottedInstance, read_instance, solve, uniform_instance, verify
 from uavmilp.milp import paper
 from uavmilp.solver import solve_milp
 
 from .exhaustive import closed_form_single_subarea, min_fleet
+from .strategies import tiny_instances
 
 NON_UNIFORM = SlottedInstance(
     subareas=2,
@@ -142,23 +142,8 @@ def test_small_instances_in_repo_solve_optimally():
         _check_against_heuristics(inst, r)
 
 
-@st.composite
-def tiny(draw):
-    n = draw(st.integers(1, 2))
-    e = [[0.0 if i == j else float(draw(st.integers(0, 2))) for j in range(n + 1)] for i in range(n + 1)]
-    return SlottedInstance(
-        subareas=n,
-        horizon=draw(st.integers(2, 7)),
-        battery=float(draw(st.integers(3, 7))),
-        cover_energy=(0.0, *(float(draw(st.integers(1, 2))) for _ in range(n))),
-        move_energy=tuple(map(tuple, e)),
-        charge_slots=draw(st.integers(0, 2)),
-        name="hyp",
-    )
-
-
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(tiny())
+@given(tiny_instances())
 def test_random_tiny_instances(inst):
     exact = min_fleet(inst, limit=6)
     r = solve_milp(inst, force=True)

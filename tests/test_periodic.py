@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
 
-from uavmilp import InputError, SlottedInstance, schedule_from_dict, solve, uniform_instance, verify
+from uavmilp import InputError, schedule_from_dict, solve, uniform_instance, verify
 from uavmilp.bounds import combinatorial_bound
 from uavmilp.heuristics.spares import uniform_fleet
 from uavmilp.schedule import SCHEDULE_FORMAT
 from uavmilp.solver import solve_milp
+
+from .strategies import tiny_instances
 
 INST = uniform_instance(1, 4, 4, 1, 1, 0, mode="periodic", name="p")
 A = ["move:0>1", "cover:1", "cover:1", "move:1>0"]
@@ -93,24 +94,8 @@ def test_uniform_closed_form_when_dwell_divides_period(n, dwell, tc, period):
     assert combinatorial_bound(inst) == expect
 
 
-@st.composite
-def periodic_instances(draw):
-    n = draw(st.integers(1, 3))
-    e = [[0.0 if i == j else float(draw(st.integers(0, 2))) for j in range(n + 1)] for i in range(n + 1)]
-    return SlottedInstance(
-        subareas=n,
-        horizon=draw(st.integers(2, 12)),
-        battery=float(draw(st.integers(4, 12))),
-        cover_energy=(0.0, *(float(draw(st.integers(1, 2))) for _ in range(n))),
-        move_energy=e,
-        charge_slots=draw(st.integers(0, 2)),
-        mode="periodic",
-        name="hyp-periodic",
-    )
-
-
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(periodic_instances())
+@given(tiny_instances(max_n=3, horizon=(2, 12), battery=(4, 12), modes=("periodic",)))
 def test_periodic_optimum_below_every_heuristic(inst):
     fleets = {}
     for method in ("spares", "sm", "cle"):

@@ -22,7 +22,7 @@ from .periodic import periodize
 from .physical import PhysicalInstance
 from .result import Result
 from .schedule import Schedule
-from .verify import verify
+from .verify import Report, verify
 
 HEURISTICS = ("sm", "cle", "spares", "cycles-opt")
 EXACT = ("milp",)
@@ -58,8 +58,6 @@ def run_cycle_heuristic(method: str, instance: SlottedInstance | PhysicalInstanc
         built = build_cycles(slot_inst, paths)
         schedule, report = built.schedule, built.report
     elapsed = time.perf_counter() - start
-    bound = proven_bound(slot_inst)
-    fleet = report.fleet
     cycles = [
         {
             "subareas": list(c.subareas),
@@ -78,24 +76,20 @@ def run_cycle_heuristic(method: str, instance: SlottedInstance | PhysicalInstanc
     }
     if built.notes:
         extras["notes"] = list(built.notes)
-    return Result(
-        instance=slot_inst.name,
-        method=method,
-        status="optimal" if report.ok and bound is not None and bound >= fleet else "feasible",
-        uavs=fleet if report.ok else None,
-        subareas=slot_inst.subareas,
-        bound=bound,
-        time_s=elapsed,
-        verified=report.ok,
-        schedule=schedule,
-        report=report,
-        extras=extras,
-    )
+    return _result(method, slot_inst, schedule, elapsed, extras, report)
 
 
-def _result(method: str, inst: SlottedInstance, schedule: Schedule, elapsed: float, extras: dict[str, Any]) -> Result:
+def _result(
+    method: str,
+    inst: SlottedInstance,
+    schedule: Schedule,
+    elapsed: float,
+    extras: dict[str, Any],
+    report: Report | None = None,
+) -> Result:
     """A heuristic's Result: the verifier recomputes the fleet; a cheap bound may certify it."""
-    report = verify(inst, schedule)
+    if report is None:
+        report = verify(inst, schedule)
     bound = proven_bound(inst)
     fleet = report.fleet
     return Result(

@@ -107,18 +107,20 @@ def plan(instance: SlottedInstance, horizon: int | None = None) -> SparesPlan:
 
     load = np.zeros(size, dtype=np.int64)
     greedy = np.zeros(n + 1, dtype=np.int64)
-    for j in order:
-        first = blocks[j - 1][0]
-        best = None
-        for o in range(first, 0, -1):  # longer first blocks first: fewer reliefs
-            times = relief_times(o, blocks[j - 1], last)
-            new = load + _load([times], size, window)
-            score = (int(new.max()), int((new * new).sum()), int(times.size))
-            if best is None or score < best[0]:
-                best = (score, o, new)
-        assert best is not None
-        greedy[j], load = best[1], best[2]
-    if int(spread_load.max()) <= int(load.max()):
+    if len(set(blocks)) > 1:  # unequal dwell: place subareas greedily
+        cache: dict[tuple[int, ...], np.ndarray] = {}
+        for j in order:
+            b = blocks[j - 1]
+            if b not in cache:
+                # row o-1: the window load of a subarea whose first block is o slots
+                cache[b] = np.stack([_load([relief_times(o, b, last)], size, window) for o in range(1, b[0] + 1)])
+            rows = load[None, :] + cache[b]
+            score = rows.max(axis=1) * (size * (n + 1) ** 2) + (rows * rows).sum(axis=1)
+            o = int(np.argmin(score[::-1]))  # ties: the longest first block (fewer reliefs)
+            o = b[0] - o
+            greedy[j], load = o, rows[o - 1]
+    # Equal dwell: the even spread is the optimal rotation; else keep the lower peak.
+    if len(set(blocks)) == 1 or int(spread_load.max()) <= int(load.max()):
         greedy, load = spread, spread_load
     return SparesPlan(
         tuple([0, *d.tolist()]), tuple(greedy.tolist()), ((0,), *(tuple(b) for b in blocks)), int(load.max())
