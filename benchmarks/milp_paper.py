@@ -2,8 +2,11 @@
 
     python benchmarks/milp_paper.py [--time-limit 120] [--quick]
 
-Prints three tables: the target instance and the growth with the horizon and
-with N; and an ablation of the warm start and the symmetry breakers.
+Prints two tables: the target instance and the growth with the horizon and
+with N; and an ablation of the warm start and the symmetry breakers. Every
+run uses the paper formulation warm-started by CLE and is forced to solve (no
+shortcut through a heuristic that meets the bound), so the numbers measure
+the model; the bound cut F >= the combinatorial bound is part of the model.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from uavmilp.solver import solve_milp
 
 
 def row(inst, time_limit, **opts):
+    opts = {"formulation": "paper", "warm_start": "cle", "force": True, **opts}
     r = solve_milp(inst, time_limit=time_limit, **opts)
     e = r.extras
     return {
@@ -30,6 +34,7 @@ def row(inst, time_limit, **opts):
         "status": r.status,
         "milp": r.uavs,
         "bound": r.bound,
+        "lp_bound": e.get("lp_bound"),
         "cle": solve(inst, "cle").uavs,
         "sm": solve(inst, "sm").uavs,
         "warm": e.get("warm_start_uavs"),

@@ -72,3 +72,15 @@ def test_lower_dwell_when_first_wave_runs_out():
     assert built.report.ok
     assert built.cycles[0].dwell_slots < max_dwell(inst, [1, 2])
     assert built.notes
+
+
+def test_cycle_that_cannot_run_in_slots_is_split():
+    # E = 6 with zero move energies: the first UAV at the last level covers
+    # D + 3 slots and runs dry even at dwell 1, so the cycle runs subarea by subarea.
+    from uavmilp import SlottedInstance
+
+    inst = SlottedInstance(4, 17, 6.0, (0.0, 1.0, 2.0, 1.0, 1.0), [[0.0] * 5] * 5, 0, name="split")
+    built = build_cycles(inst, [[4, 3, 2, 1]])
+    assert built.report.ok and built.split == (0,)
+    assert [c.subareas for c in built.cycles] == [(4,), (3,), (2,), (1,)]
+    assert any("run alone" in note for note in built.notes)

@@ -8,6 +8,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from uavmilp import InputError, SlottedInstance, solve, uniform_instance, verify
 from uavmilp.builder import build_cycles
 
+from .strategies import tiny_instances
 from .test_properties import slotted_instances
 
 
@@ -86,3 +87,15 @@ def test_never_worse_than_cle(inst):
         assume(False)
     r = solve(inst, "cycles-opt")
     assert r.verified and r.uavs <= cle.uavs
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(tiny_instances(max_n=4, horizon=(4, 24), battery=(6, 16), modes=("periodic",)))
+def test_periodic_schedules_verify(inst):
+    try:
+        cle = solve(inst, "cle")
+        r = solve(inst, "cycles-opt")
+    except InputError:
+        assume(False)
+    assert r.verified and verify(inst, r.schedule).ok
+    assert r.uavs <= cle.uavs

@@ -45,10 +45,14 @@ class BuiltCycle:
 
 @dataclass(frozen=True)
 class BuiltSchedule:
+    """A verified schedule of cycles. ``split`` lists the input cycles that
+    could not run as hand-off chains in slots and were run subarea by subarea."""
+
     schedule: Schedule
     report: Report
     cycles: tuple[BuiltCycle, ...]
     notes: tuple[str, ...]
+    split: tuple[int, ...] = ()
 
 
 def max_dwell(instance: SlottedInstance, path: Sequence[int]) -> int:
@@ -124,37 +128,63 @@ def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]], peri
     if seen != list(range(1, instance.subareas + 1)):
         raise InputError("cycles", [list(p) for p in paths], "must partition the subareas 1..N")
     notes: list[str] = []
-    dwell = []
-    for p in paths:
+    work = [tuple(p) for p in paths]
+    origin = list(range(len(work)))  # the input cycle each working cycle comes from
+    split: set[int] = set()
+
+    def first_dwell(p: tuple[int, ...]) -> int:
         d = max_dwell(instance, p)
-        if d < 1:
+        return d if period is None or d < 1 else dividing_dwell(period, d)
+
+    def split_up(c: int, why: str) -> None:
+        """Run the subareas of cycle c alone (direct relief) instead."""
+        p = work[c]
+        if len(p) == 1:
+            j = p[0]
             raise InputError(
-                "cycles", list(p), "a UAV cannot fly this cycle and cover each subarea for one slot on one battery"
+                "battery", instance.battery, f"subarea {j} cannot be covered in slots: {why} even flying 0->{j}->0"
             )
-        dwell.append(d if period is None else _dividing(period, d))
-    parts: list[tuple[np.ndarray, ...]] = [cycle_rows(instance, p, d) for p, d in zip(paths, dwell)]
+        notes.append(f"cycle {list(p)}: {why}, so its subareas run alone")
+        split.add(origin[c])
+        work[c : c + 1] = [(j,) for j in p]
+        origin[c : c + 1] = [origin[c]] * len(p)
+        dwell[c : c + 1] = [first_dwell((j,)) for j in p]
+        parts[c : c + 1] = [None] * len(p)
+
+    dwell = [first_dwell(p) for p in work]
+    parts: list[tuple[np.ndarray, ...] | None] = [None] * len(work)
     while True:
-        kind = np.concatenate([q[0] for q in parts])
-        src = np.concatenate([q[1] for q in parts])
-        dst = np.concatenate([q[2] for q in parts])
-        schedule = Schedule(kind, src, dst, instance.name)
+        for c in range(len(work) - 1, -1, -1):
+            if dwell[c] < 1:
+                split_up(c, "one battery cannot fly it and cover each subarea one slot")
+        for c in range(len(work)):
+            if parts[c] is None:
+                parts[c] = cycle_rows(instance, work[c], dwell[c])
+        ready = [q for q in parts if q is not None]
+        schedule = Schedule(
+            np.concatenate([q[0] for q in ready]),
+            np.concatenate([q[1] for q in ready]),
+            np.concatenate([q[2] for q in ready]),
+            instance.name,
+        )
         report = verify(instance, schedule)
         if report.ok:
             break
-        owner = np.repeat(np.arange(len(parts)), [q[0].shape[0] for q in parts])
-        bad = sorted({int(owner[v.uav]) for v in report.violations if v.uav is not None})
+        owner = np.repeat(np.arange(len(ready)), [q[0].shape[0] for q in ready])
+        bad = sorted({int(owner[v.uav]) for v in report.violations if v.uav is not None}, reverse=True)
         if not bad or any(v.uav is None for v in report.violations):
             raise RuntimeError(f"cycle builder produced an invalid schedule: {report.violations[:3]}")
         for c in bad:
             if dwell[c] <= 1:
-                raise RuntimeError(f"cycle {list(paths[c])} fails even with dwell 1: {report.violations[:3]}")
-            dwell[c] = dwell[c] - 1 if period is None else _dividing(period, dwell[c] - 1)
-            notes.append(f"cycle {list(paths[c])}: dwell lowered to {dwell[c]} slots so that its schedule verifies")
-            parts[c] = cycle_rows(instance, paths[c], dwell[c])
-    built = tuple(BuiltCycle(tuple(p), d, q[0].shape[0]) for p, d, q in zip(paths, dwell, parts))
-    return BuiltSchedule(schedule, report, built, tuple(notes))
+                split_up(c, "its first UAVs run out of energy even with dwell 1")
+                continue
+            dwell[c] = dwell[c] - 1 if period is None else dividing_dwell(period, dwell[c] - 1)
+            notes.append(f"cycle {list(work[c])}: dwell lowered to {dwell[c]} slots so that its schedule verifies")
+            parts[c] = None
+    built = tuple(BuiltCycle(p, d, q[0].shape[0]) for p, d, q in zip(work, dwell, parts) if q is not None)
+    return BuiltSchedule(schedule, report, built, tuple(notes), tuple(sorted(split)))
 
 
-def _dividing(period: int, dwell: int) -> int:
+def dividing_dwell(period: int, dwell: int) -> int:
     """The largest D' <= dwell that divides the period (1 always does)."""
     return next(d for d in range(min(dwell, period), 0, -1) if period % d == 0)

@@ -125,8 +125,6 @@ def run_cycles_opt(instance: SlottedInstance | PhysicalInstance) -> Result:
     from .heuristics import cycles_opt  # its set partitioning runs in HiGHS
 
     inst = slotted(instance)
-    if inst.mode != "horizon":
-        raise InputError("mode", inst.mode, "cycles-opt builds horizon-mode schedules only")
     out = cycles_opt.run(inst)
     extras: dict[str, Any] = {
         "cycles": [
@@ -134,7 +132,8 @@ def run_cycles_opt(instance: SlottedInstance | PhysicalInstance) -> Result:
             for b in out.built.cycles
         ],
         "candidates": out.candidates,
-        "optimal_among": "all cycle partitions" if out.exhaustive else "the generated candidate cycles",
+        "optimal_among": ("all cycle partitions" if out.exhaustive else "the generated candidate cycles")
+        + (" (rotations whose dwell divides the period)" if inst.mode == "periodic" else ""),
     }
     if out.built.notes:
         extras["notes"] = list(out.built.notes)

@@ -21,7 +21,7 @@ from functools import cache
 
 import numpy as np
 
-from ..builder import BuiltSchedule, build_cycles, cycle_rows, max_dwell
+from ..builder import BuiltSchedule, build_cycles, cycle_rows, dividing_dwell, max_dwell
 from ..errors import InputError
 from ..instance import SlottedInstance
 from ..milp.partition import solve_partition
@@ -109,14 +109,25 @@ def neighbourhood_orders(
 
 
 def run(instance: SlottedInstance) -> CyclesOptResult:
+    """Horizon mode: costs are the builder's row counts. Periodic mode: every
+    dwell divides the period P and a cycle costs its steady-state rotation,
+    n + ceil((n + 1 + Tc) / D); the chosen cycles are cut out of a long run
+    (uavmilp.periodic) and verified."""
     n = instance.subareas
+    period = instance.horizon if instance.mode == "periodic" else None
     exhaustive = n <= EXHAUSTIVE_MAX_N
     orders = cheapest_orders(instance) if exhaustive else neighbourhood_orders(instance)
     for j in range(1, n + 1):
         orders.setdefault(frozenset((j,)), (j,))
 
+    def dwell_of(path: tuple[int, ...]) -> int:
+        d = max_dwell(instance, path)
+        return d if period is None or d < 1 else dividing_dwell(period, d)
+
     @cache
     def rows_for(size: int, dwell: int) -> int:
+        if period is not None:
+            return size + -(-(size + 1 + instance.charge_slots) // dwell)
         # The hand-off rotation's row count depends on n and D only.
         return cycle_rows(instance, tuple(range(1, size + 1)), dwell)[0].shape[0]
 
@@ -124,13 +135,13 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
     costs: list[float] = []
     single: dict[int, float] = {}
     for j in range(1, n + 1):
-        d = max_dwell(instance, (j,))
+        d = dwell_of((j,))
         single[j] = float(rows_for(1, d)) if d >= 1 else float("inf")
     # best[S]: cheapest known cover of S by candidate cycles. A cycle that costs
     # no less than best[S - j] + single[j] for some j is dominated and dropped.
     best: dict[frozenset[int], float] = {}
     for key, path in sorted(orders.items(), key=lambda kv: len(kv[0])):
-        d = max_dwell(instance, path)
+        d = dwell_of(path)
         cost = float(rows_for(len(path), d)) if d >= 1 else float("inf")
         split = min((best.get(key - {j}, float("inf")) + single[j] for j in key), default=float("inf"))
         best[key] = min(cost, split) if len(key) > 1 else cost
@@ -140,10 +151,17 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
         costs.append(cost)
     try:  # CLE's own cycles compete too, at their verified cost
         cle = cyc.run("cle", instance)
-        cle_built = build_cycles(instance, [c.subareas for c in cle.cycles])
-        for b in cle_built.cycles:
-            columns.append(b.subareas)
-            costs.append(float(b.rows))
+        if period is None:
+            cle_built = build_cycles(instance, [c.subareas for c in cle.cycles])
+            for b in cle_built.cycles:
+                columns.append(b.subareas)
+                costs.append(float(b.rows))
+        else:
+            for c in cle.cycles:
+                d = dwell_of(c.subareas)
+                if d >= 1:
+                    columns.append(c.subareas)
+                    costs.append(float(rows_for(len(c.subareas), d)))
     except InputError:
         pass
     exact: set[int] = set()
@@ -154,7 +172,19 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
             chosen = solve_partition(n, columns, costs)
         except RuntimeError:
             raise InputError("battery", instance.battery, "no partition into feasible cycles exists") from None
+        if period is not None:
+            predicted = int(sum(costs[c] for c in chosen))
+            out = _periodic_result(instance, [columns[c] for c in chosen], predicted, len(columns), exhaustive, rounds)
+            if not out.built.split:
+                return out
+            for k in out.built.split:  # a chosen cycle cannot run in slots: drop it, solve again
+                costs[chosen[k]] = float(10 * n + 10)
+            continue
         built = build_cycles(instance, [columns[c] for c in chosen])
+        if built.split:  # a chosen cycle cannot run in slots at all: drop it, solve again
+            for k in built.split:
+                costs[chosen[k]] = float(10 * n + 10)
+            continue
         changed = False
         for c, b in zip(chosen, built.cycles):
             exact.add(c)
@@ -163,3 +193,33 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
                 changed = True
         if not changed:
             return CyclesOptResult(built, len(columns), exhaustive, rounds)
+
+
+def _periodic_result(
+    instance: SlottedInstance,
+    paths: list[tuple[int, ...]],
+    predicted: int,
+    candidates: int,
+    exhaustive: bool,
+    rounds: int,
+) -> CyclesOptResult:
+    from ..periodic import periodize
+    from ..verify import verify
+
+    period = instance.horizon
+    runs: list[BuiltSchedule] = []
+
+    def long_run(long: SlottedInstance):
+        runs.append(build_cycles(long, paths, period=period))
+        return runs[-1].schedule
+
+    schedule = periodize(instance, long_run)
+    report = verify(instance, schedule)
+    notes = runs[-1].notes
+    if report.fleet != predicted:
+        notes = (
+            *notes,
+            f"the periodic schedule uses {report.fleet} UAVs, the steady-state costs predicted {predicted}",
+        )
+    built = BuiltSchedule(schedule, report, runs[-1].cycles, notes, runs[-1].split)
+    return CyclesOptResult(built, candidates, exhaustive, rounds)
