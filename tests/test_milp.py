@@ -159,3 +159,15 @@ def test_random_tiny_instances(inst):
             assert r.uavs <= solve(inst, method).uavs
         except Exception as exc:  # heuristics may call a subarea infeasible that chains can reach
             assert type(exc).__name__ == "InputError"
+
+
+def test_warm_start_survives_the_lp_cut():
+    # The LP bound (16) tightens the cut above the combinatorial bound; HiGHS
+    # must still hold the warm start (17 UAVs) as its incumbent afterwards.
+    from pathlib import Path
+
+    inst = read_instance(Path(__file__).parent.parent / "instances" / "bench" / "grid-3x3-P20.json")
+    r = solve_milp(inst, time_limit=1.0)
+    assert r.extras["lp_bound"] == 16 and r.verified
+    assert "before finding a solution" not in r.message
+    assert r.uavs is not None and r.uavs <= 17

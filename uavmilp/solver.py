@@ -384,6 +384,8 @@ def _solve(
             cheap = lp
             for row in compiled.cut_rows:  # tighten the cut: F >= ceil(LP)
                 h.changeRowBounds(row, float(lp), math.inf)
+            if accepted:  # changing the model drops the MIP start: hand it over again
+                h.setSolution(compiled.columns, np.arange(compiled.columns, dtype=np.int32), vec)
     if warm is not None and accepted and cheap >= warm.schedule.fleet and not force:
         extras.update(lp_s=round(time.perf_counter() - t2, 4), bound_source="lp")
         return _finish(
