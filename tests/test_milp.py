@@ -167,7 +167,7 @@ def test_warm_start_survives_the_lp_cut():
     from pathlib import Path
 
     inst = read_instance(Path(__file__).parent.parent / "instances" / "bench" / "grid-3x3-P20.json")
-    r = solve_milp(inst, time_limit=1.0)
+    r = solve_milp(inst, time_limit=8.0)
     assert r.extras["lp_bound"] == 16 and r.verified
     assert "before finding a solution" not in r.message
     assert r.uavs is not None and r.uavs <= 17

@@ -402,6 +402,8 @@ def _solve(
     tracker = _Progress(progress)
     h.cbMipImprovingSolution.subscribe(tracker)
     h.cbMipInterrupt.subscribe(tracker)
+    if time_limit is not None:  # the LP bound's time counts against the limit
+        h.setOptionValue("time_limit", max(0.0, float(time_limit) - (time.perf_counter() - start)))
     h.setOptionValue("log_to_console", bool(verbose))
     h.setOptionValue("output_flag", True)  # the logging callback needs output on
     h.run()
