@@ -191,16 +191,7 @@ def solve_milp(
         warm = None
     if cap is not None and cheap is not None and cheap > cap:
         extras["bound_source"] = "combinatorial"
-        return _result(
-            instance,
-            "infeasible",
-            None,
-            None,
-            start,
-            False,
-            extras,
-            message=f"the lower bound {cheap} exceeds max_uavs = {cap}",
-        )
+        return _infeasible(instance, start, extras, f"the lower bound {cheap} exceeds max_uavs = {cap}")
     if warm is not None and cheap is not None and warm.schedule.fleet <= cheap and not force:
         extras.update(warm_start_method=warm.method, warm_start_uavs=warm.schedule.fleet, bound_source="combinatorial")
         return _finish(
@@ -234,6 +225,11 @@ def solve_milp(
         raise
     except Exception as exc:  # a solver failure becomes a status, never a crash
         return _result(instance, "error", None, cheap, start, False, extras, message=f"{type(exc).__name__}: {exc}")
+
+
+def _infeasible(instance: SlottedInstance, start: float, extras: dict[str, Any], message: str) -> Result:
+    """A proven infeasibility: no schedule, no bound."""
+    return _result(instance, "infeasible", None, None, start, False, extras, message=message)
 
 
 def _result(
@@ -286,15 +282,8 @@ def _solve(
         raise InputError("mode", instance.mode, "the paper formulation solves horizon-mode instances")
     if cheap is None:
         extras["bound_source"] = "combinatorial"
-        return _result(
-            instance,
-            "infeasible",
-            None,
-            None,
-            start,
-            False,
-            extras,
-            message="no sortie can cover a single slot: every UAV's battery is too small",
+        return _infeasible(
+            instance, start, extras, "no sortie can cover a single slot: every UAV's battery is too small"
         )
     if warm is not None:
         extras["warm_start_method"] = warm.method
@@ -341,7 +330,7 @@ def _solve(
                     extras,
                     message=f"{exc} at resolution {resolution}; try a finer one",
                 )
-            return _result(instance, "infeasible", None, None, start, False, extras, message=str(exc))
+            return _infeasible(instance, start, extras, str(exc))
 
         def warm_values(schedule: Schedule) -> dict[tuple[str, Any], float] | None:
             return aggregated.warm_start_values(net, schedule)
@@ -442,15 +431,11 @@ def _solve(
             message=f"infeasible at resolution {resolution}; that proves nothing for the instance",
         )
     if model_status == MS.kInfeasible:
-        return _result(
+        return _infeasible(
             instance,
-            "infeasible",
-            None,
-            None,
             start,
-            False,
             extras,
-            message="HiGHS proved the model infeasible" + (f" with {uavs} UAVs" if formulation == "paper" else ""),
+            "HiGHS proved the model infeasible" + (f" with {uavs} UAVs" if formulation == "paper" else ""),
         )
     if not has_solution:
         status: Status = (
