@@ -110,3 +110,14 @@ def test_periodic_optimum_below_every_heuristic(inst):
     assert exact.status == "optimal" and exact.verified
     assert all(exact.uavs <= f for f in fleets.values())
     assert exact.bound <= exact.uavs
+
+
+def test_network_too_large_keeps_the_warm_start(monkeypatch):
+    from uavmilp import network
+
+    monkeypatch.setattr(network, "MAX_ARCS", 50)
+    inst = uniform_instance(2, 12, 10, 1, 1, 2)
+    r = solve_milp(inst, force=True)
+    assert r.status in ("feasible", "optimal") and r.verified and "too large" in r.message
+    r = solve_milp(inst, force=True, warm_start=False)
+    assert r.status == "no_solution" and r.uavs is None

@@ -22,6 +22,11 @@ from .instance import SlottedInstance
 from .schedule import CHARGE, COVER, IDLE, MOVE, Schedule
 
 State = tuple[int, float, int]  # location, battery, charge slots owed
+MAX_ARCS = 3_000_000
+
+
+class NetworkTooLarge(Exception):
+    """The state network would exceed ``MAX_ARCS`` arcs (use a resolution)."""
 
 
 @dataclass(frozen=True)
@@ -100,11 +105,14 @@ def _actions(inst: SlottedInstance, en: _Energy, s: State, cover_ok: bool, home_
             yield MOVE, loc, 0, (0, left, tc)
 
 
-def build_network(instance: SlottedInstance, resolution: float | None = None) -> Network:
+def build_network(instance: SlottedInstance, resolution: float | None = None, max_arcs: int | None = None) -> Network:
+    """Enumerate the network; raises NetworkTooLarge past ``max_arcs`` arcs
+    (default ``MAX_ARCS``)."""
+    max_arcs = MAX_ARCS if max_arcs is None else max_arcs
     en = _Energy(instance, resolution)
     start_state: State = (0, en.full, 0)
     if instance.mode == "periodic":
-        return _periodic(instance, en, start_state)
+        return _periodic(instance, en, start_state, max_arcs)
     t_end = instance.horizon
     layers: list[dict[State, int]] = [{start_state: 0}]
     arcs: list[tuple[int, int, int, int, int, int]] = []  # t, tail-state-idx, kind, src, dst, head-state-idx
@@ -115,6 +123,8 @@ def build_network(instance: SlottedInstance, resolution: float | None = None) ->
             for kind, a, b, s2 in _actions(instance, en, s, cover_ok, home_only=t == t_end):
                 hi = nxt.setdefault(s2, len(nxt))
                 arcs.append((t, si, kind, a, b, hi))
+            if len(arcs) > max_arcs:
+                raise NetworkTooLarge(f"more than {max_arcs} arcs by slot {t}")
         layers.append(nxt)
     # Backward pruning: keep what can still be at the station after slot T.
     alive = [set() for _ in layers]
@@ -131,7 +141,7 @@ def build_network(instance: SlottedInstance, resolution: float | None = None) ->
     return _assemble(instance, layers, kept, resolution, periodic=False)
 
 
-def _periodic(instance: SlottedInstance, en: _Energy, start_state: State) -> Network:
+def _periodic(instance: SlottedInstance, en: _Energy, start_state: State, max_arcs: int) -> Network:
     # Time-invariant closure of states reachable from a full UAV at the station.
     index: dict[State, int] = {start_state: 0}
     trans: list[tuple[int, int, int, int, int]] = []
@@ -143,6 +153,8 @@ def _periodic(instance: SlottedInstance, en: _Energy, start_state: State) -> Net
                 index[s2] = len(index)
                 queue.append(s2)
             trans.append((index[s], kind, a, b, index[s2]))
+        if len(trans) * instance.horizon > max_arcs:
+            raise NetworkTooLarge(f"more than {max_arcs} arcs over the period")
     # Every cycle passes through a recharge; drop states that never get back.
     back: dict[int, list[int]] = {}
     for si, _, _, _, hi in trans:

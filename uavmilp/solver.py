@@ -32,7 +32,7 @@ from .errors import InputError
 from .instance import SlottedInstance
 from .milp import aggregated, paper
 from .milp.highs import new_highs
-from .network import build_network, decompose
+from .network import NetworkTooLarge, build_network, decompose
 from .result import Result, Status
 from .schedule import Schedule
 from .verify import verify
@@ -308,7 +308,15 @@ def _solve(
         def decode(values: dict[tuple[str, Any], float]) -> Schedule:
             return paper.decode(instance, values, model_uavs)
     else:
-        net = build_network(instance, resolution)
+        try:
+            net = build_network(instance, resolution)
+        except NetworkTooLarge as exc:
+            hint = f"the state network is too large ({exc}); try --resolution with a coarser energy step"
+            if warm is not None:  # the verified warm start stands, with the proven bound
+                return _finish(
+                    instance, warm.schedule, cheap, start, extras, "feasible", f"{hint}; the warm start stands"
+                )
+            return _result(instance, "no_solution", None, cheap, start, False, extras, message=hint)
         extras["network_states"] = len(net.states)
         if resolution is not None:
             extras["resolution"] = resolution
