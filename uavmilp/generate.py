@@ -79,9 +79,9 @@ def generate(
             en.cover,
             en.move_base,
             en.charge_slots,
-            mode=mode,
+            mode=mode,  # type: ignore[arg-type]
             name=f"uniform-grid-{rows}x{cols}-{tag}",
-        )  # type: ignore[arg-type]
+        )
     if family == "grid":
         pts = np.array([(c + 0.5, r + 0.5) for r in range(rows) for c in range(cols)])
         return _from_points(pts, horizon, en, mode, f"grid-{rows}x{cols}-{tag}")

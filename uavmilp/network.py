@@ -93,16 +93,16 @@ def _actions(inst: SlottedInstance, en: _Energy, s: State, cover_ok: bool, home_
     for j in range(inst.subareas + 1):
         if j == loc or (home_only and j != 0):
             continue
-        left = bat - en.move[loc, j]
-        if left < -en.tol:
+        after = bat - en.move[loc, j]
+        if after < -en.tol:
             continue
-        left = en.key(max(0.0, left))
+        after = en.key(max(0.0, after))
         if j != 0:
-            yield MOVE, loc, j, (j, left, 0)
+            yield MOVE, loc, j, (j, after, 0)
         elif tc == 0:
             yield MOVE, loc, 0, (0, en.full, 0)
         else:
-            yield MOVE, loc, 0, (0, left, tc)
+            yield MOVE, loc, 0, (0, after, tc)
 
 
 def build_network(instance: SlottedInstance, resolution: float | None = None, max_arcs: int | None = None) -> Network:
@@ -127,7 +127,7 @@ def build_network(instance: SlottedInstance, resolution: float | None = None, ma
                 raise NetworkTooLarge(f"more than {max_arcs} arcs by slot {t}")
         layers.append(nxt)
     # Backward pruning: keep what can still be at the station after slot T.
-    alive = [set() for _ in layers]
+    alive: list[set[int]] = [set() for _ in layers]
     alive[-1] = {i for s, i in layers[-1].items() if s[0] == 0}
     by_t: list[list[tuple[int, int, int, int, int, int]]] = [[] for _ in range(t_end + 1)]
     for arc in arcs:

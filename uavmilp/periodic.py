@@ -61,10 +61,10 @@ def periodize(
         for m in range(sched.rows):
             if m in used:
                 continue
-            chain, r = [m], successor[m]
-            while r != m:
-                chain.append(r)
-                r = successor[r]
+            chain, row = [m], successor[m]
+            while row != m:
+                chain.append(row)
+                row = successor[row]
             if any(c in used for c in chain):
                 used.add(m)
         order = sorted(used)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import re
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import IO, Any
 
@@ -364,8 +363,8 @@ def _solve(
         else:
             vec = np.array([values.get(k, 0.0) for k in compiled.keys], dtype=float)
             missing = sum(1 for k in compiled.keys if k not in values)
-            status = h.setSolution(compiled.columns, np.arange(compiled.columns, dtype=np.int32), vec)
-            accepted = status == highspy.HighsStatus.kOk and missing == 0
+            set_status = h.setSolution(compiled.columns, np.arange(compiled.columns, dtype=np.int32), vec)
+            accepted = set_status == highspy.HighsStatus.kOk and missing == 0
             extras["warm_start_accepted"] = bool(accepted)
     t2 = time.perf_counter()
     extras.update(
@@ -503,6 +502,3 @@ def _finish(
     if bound >= schedule.fleet:
         status = "optimal"
     return _result(instance, status, schedule, bound, start, True, extras, message=message)
-
-
-Solver = Callable[..., Result]

@@ -183,6 +183,7 @@ def make_instance(spec: dict[str, Any], seed: int) -> Any:
     import dataclasses
 
     from .generate import Energies, generate, table2
+    from .instance import SlottedInstance
     from .io import read_instance
     from .physical import PhysicalInstance, physical_from_dict
 
@@ -191,7 +192,7 @@ def make_instance(spec: dict[str, Any], seed: int) -> Any:
         changes = {k: spec[k] for k in ("mode", "duration_min") if k in spec}
         if changes and isinstance(inst, PhysicalInstance):
             return dataclasses.replace(inst, **changes)
-        if "mode" in changes:
+        if "mode" in changes and isinstance(inst, SlottedInstance):
             return inst.with_changes(mode=changes["mode"])
         return inst
     fam = spec["family"]

@@ -186,10 +186,10 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
                 costs[chosen[k]] = float(10 * n + 10)
             continue
         changed = False
-        for c, b in zip(chosen, built.cycles):
-            exact.add(c)
-            if b.rows != costs[c]:
-                costs[c] = float(b.rows)
+        for col, b in zip(chosen, built.cycles):
+            exact.add(col)
+            if b.rows != costs[col]:
+                costs[col] = float(b.rows)
                 changed = True
         if not changed:
             return CyclesOptResult(built, len(columns), exhaustive, rounds)

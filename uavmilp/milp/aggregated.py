@@ -60,8 +60,8 @@ def build_aggregated_model(
         mdl.fleet_leaves_the_start = pyo.Constraint(expr=mdl.F == sum(mdl.f[a] for a in outs[net.start]))
 
     covers: dict[tuple[int, int], list[int]] = {}
-    for a in np.nonzero(net.arc_kind == COVER)[0]:
-        covers.setdefault((int(net.arc_src[a]), int(net.arc_t[a])), []).append(int(a))
+    for arc in np.nonzero(net.arc_kind == COVER)[0].tolist():
+        covers.setdefault((int(net.arc_src[arc]), int(net.arc_t[arc])), []).append(arc)
     required = range(inst.slots) if net.periodic else range(1, inst.horizon)
     for j in range(1, inst.subareas + 1):
         for t in required:
@@ -88,14 +88,15 @@ def warm_start_values(net: Network, schedule: Schedule) -> dict[tuple[str, Any],
     for a in range(len(net.arc_t)):
         lookup[(int(net.arc_tail[a]), int(net.arc_kind[a]), int(net.arc_src[a]), int(net.arc_dst[a]))] = a
     node_at: dict[tuple[int, tuple[int, float, int]], int] = {}
-    for v in range(len(net.node_t)):
-        node_at[(int(net.node_t[v]), net.states[int(net.node_state[v])])] = v
+    for node in range(len(net.node_t)):
+        node_at[(int(net.node_t[node]), net.states[int(net.node_state[node])])] = node
     flow = np.zeros(len(net.arc_t))
     rows = range(schedule.rows)
     for m in rows:
         moves = bool((schedule.kind[m] == 3).any())
         if not net.periodic and not moves:
             continue
+        v: int | None
         if net.periodic:
             s = schedule.initial[m]  # type: ignore[index]
             owed = 0 if s.charge_done is None else inst.charge_slots - s.charge_done
@@ -105,11 +106,11 @@ def warm_start_values(net: Network, schedule: Schedule) -> dict[tuple[str, Any],
         for t in range(schedule.slots):
             if v is None:
                 return None
-            a = lookup.get((v, int(schedule.kind[m, t]), int(schedule.src[m, t]), int(schedule.dst[m, t])))
-            if a is None:
+            arc = lookup.get((v, int(schedule.kind[m, t]), int(schedule.src[m, t]), int(schedule.dst[m, t])))
+            if arc is None:
                 return None
-            flow[a] += 1
-            v = int(net.arc_head[a])
+            flow[arc] += 1
+            v = int(net.arc_head[arc])
     values: dict[tuple[str, Any], float] = {("f", a): float(flow[a]) for a in range(len(flow))}
     values[("F", None)] = float(schedule.rows if net.periodic else schedule.fleet)
     return values
