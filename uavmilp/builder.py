@@ -11,7 +11,8 @@ have recharged, so the reported fleet is the number of rows actually used.
 The builder's schedule always goes through the verifier. Where a cycle's
 rows fail it (the first UAVs cover longer than a steady one, which can cost
 more under non-uniform energies), that cycle's dwell is lowered and it is
-rebuilt: more spares, never an unreached count.
+rebuilt: more spares, never an unreached count. A cycle that fails even at
+dwell 1, or cannot be flown at all in slots, runs its subareas alone.
 """
 
 from __future__ import annotations

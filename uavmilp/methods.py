@@ -25,16 +25,11 @@ from .schedule import Schedule
 from .verify import Report, verify
 
 HEURISTICS = ("sm", "cle", "spares", "cycles-opt")
-EXACT = ("milp",)
-METHODS = HEURISTICS + EXACT
+METHODS = (*HEURISTICS, "milp")
 
 
 def slotted(instance: SlottedInstance | PhysicalInstance) -> SlottedInstance:
     return discretize(instance) if isinstance(instance, PhysicalInstance) else instance
-
-
-def proven_bound(instance: SlottedInstance) -> int | None:
-    return combinatorial_bound(instance)
 
 
 def run_cycle_heuristic(method: str, instance: SlottedInstance | PhysicalInstance) -> Result:
@@ -90,7 +85,7 @@ def _result(
     """A heuristic's Result: the verifier recomputes the fleet; a cheap bound may certify it."""
     if report is None:
         report = verify(inst, schedule)
-    bound = proven_bound(inst)
+    bound = combinatorial_bound(inst)
     fleet = report.fleet
     return Result(
         instance=inst.name,

@@ -132,27 +132,6 @@ class PhysicalInstance:
         )
 
 
-_FIELDS = {
-    "format",
-    "name",
-    "station_m",
-    "grid",
-    "subareas_m",
-    "battery_wh",
-    "vehicle_mass_kg",
-    "payload_mass_kg",
-    "electronics_power_w",
-    "speed_m_s",
-    "rotor_area_m2",
-    "air_density_kg_m3",
-    "efficiency",
-    "lift_to_drag",
-    "slot_min",
-    "charge_min",
-    "duration_min",
-    "radio",
-    "mode",
-}
 _REQUIRED = (
     "format",
     "station_m",
@@ -167,6 +146,7 @@ _REQUIRED = (
     "charge_min",
     "duration_min",
 )
+_FIELDS = {*_REQUIRED, "name", "grid", "subareas_m", "air_density_kg_m3", "lift_to_drag", "radio", "mode"}
 
 
 def grid_centres_m(rows: int, cols: int, width_m: float, height_m: float) -> tuple[tuple[float, float], ...]:

@@ -34,7 +34,7 @@ from .milp.highs import new_highs
 from .network import NetworkTooLarge, build_network, decompose
 from .result import Result, Status
 from .schedule import Schedule
-from .verify import verify
+from .verify import Report, verify
 
 _INT_TOL = 1e-6
 FORMULATIONS = ("aggregated", "paper")
@@ -44,6 +44,7 @@ FORMULATIONS = ("aggregated", "paper")
 class WarmStart:
     method: str
     schedule: Schedule
+    report: Report
 
 
 def best_heuristic_schedule(instance: SlottedInstance, only: str | None = None) -> WarmStart | None:
@@ -63,8 +64,10 @@ def best_heuristic_schedule(instance: SlottedInstance, only: str | None = None) 
             r = run_method(instance, method)
         except (InputError, RuntimeError):
             continue
-        if r.verified and r.schedule is not None and (best is None or r.schedule.fleet < best.schedule.fleet):
-            best = WarmStart(method, r.schedule)
+        if r.schedule is None or r.report is None or not r.verified:
+            continue
+        if best is None or r.schedule.fleet < best.schedule.fleet:
+            best = WarmStart(method, r.schedule, r.report)
     return best
 
 
@@ -196,10 +199,10 @@ def solve_milp(
         return _finish(
             instance,
             warm.schedule,
+            warm.report,
             cheap,
             start,
             extras,
-            "optimal",
             f"the {warm.method} schedule meets the combinatorial bound: optimal without a MILP solve",
         )
     try:
@@ -231,6 +234,13 @@ def _infeasible(instance: SlottedInstance, start: float, extras: dict[str, Any],
     return _result(instance, "infeasible", None, None, start, False, extras, message=message)
 
 
+def _no_solution(
+    instance: SlottedInstance, start: float, extras: dict[str, Any], bound: int | None, message: str
+) -> Result:
+    """No schedule found (and none proven impossible); the bound still holds."""
+    return _result(instance, "no_solution", None, bound, start, False, extras, message=message)
+
+
 def _result(
     instance: SlottedInstance,
     status: Status,
@@ -240,8 +250,10 @@ def _result(
     verified: bool,
     extras: dict[str, Any],
     message: str = "",
+    report: Report | None = None,
 ) -> Result:
-    report = verify(instance, schedule) if schedule is not None else None
+    if report is None and schedule is not None:
+        report = verify(instance, schedule)
     return Result(
         instance=instance.name,
         method="milp",
@@ -313,9 +325,9 @@ def _solve(
             hint = f"the state network is too large ({exc}); try --resolution with a coarser energy step"
             if warm is not None:  # the verified warm start stands, with the proven bound
                 return _finish(
-                    instance, warm.schedule, cheap, start, extras, "feasible", f"{hint}; the warm start stands"
+                    instance, warm.schedule, warm.report, cheap, start, extras, f"{hint}; the warm start stands"
                 )
-            return _result(instance, "no_solution", None, cheap, start, False, extras, message=hint)
+            return _no_solution(instance, start, extras, cheap, hint)
         extras["network_states"] = len(net.states)
         if resolution is not None:
             extras["resolution"] = resolution
@@ -327,15 +339,8 @@ def _solve(
         except aggregated.NoCoverArc as exc:
             extras["bound_source"] = "network"
             if resolution is not None:  # rounding made it infeasible; that proves nothing
-                return _result(
-                    instance,
-                    "no_solution",
-                    None,
-                    cheap,
-                    start,
-                    False,
-                    extras,
-                    message=f"{exc} at resolution {resolution}; try a finer one",
+                return _no_solution(
+                    instance, start, extras, cheap, f"{exc} at resolution {resolution}; try a finer one"
                 )
             return _infeasible(instance, start, extras, str(exc))
 
@@ -387,10 +392,10 @@ def _solve(
         return _finish(
             instance,
             warm.schedule,
+            warm.report,
             cheap,
             start,
             extras,
-            "optimal",
             f"the {warm.method} schedule meets the LP bound: optimal without branching",
         )
     log: list[str] = []
@@ -427,15 +432,12 @@ def _solve(
     extras["highs_status"] = h.modelStatusToString(model_status)
     MS = highspy.HighsModelStatus
     if model_status == MS.kInfeasible and resolution is not None and formulation == "aggregated":
-        return _result(
+        return _no_solution(
             instance,
-            "no_solution",
-            None,
-            cheap,
             start,
-            False,
             extras,
-            message=f"infeasible at resolution {resolution}; that proves nothing for the instance",
+            cheap,
+            f"infeasible at resolution {resolution}; that proves nothing for the instance",
         )
     if model_status == MS.kInfeasible:
         return _infeasible(
@@ -455,10 +457,10 @@ def _solve(
             return _finish(
                 instance,
                 warm.schedule,
+                warm.report,
                 bound,
                 start,
                 extras,
-                "feasible",
                 "HiGHS stopped before finding a solution; the warm start stands",
             )
         return _result(
@@ -485,20 +487,20 @@ def _solve(
             False,
             extras,
             message="BUG: the verifier rejects the MILP solution",
+            report=report,
         )
-    status = "optimal" if bound >= schedule.fleet else "feasible"
-    return _finish(instance, schedule, bound, start, extras, status, "")
+    return _finish(instance, schedule, report, bound, start, extras, "")
 
 
 def _finish(
     instance: SlottedInstance,
     schedule: Schedule,
+    report: Report,
     bound: int,
     start: float,
     extras: dict[str, Any],
-    status: Status,
     message: str,
 ) -> Result:
-    if bound >= schedule.fleet:
-        status = "optimal"
-    return _result(instance, status, schedule, bound, start, True, extras, message=message)
+    """A verified schedule: ``optimal`` when the proven bound meets it, else ``feasible``."""
+    status: Status = "optimal" if bound >= schedule.fleet else "feasible"
+    return _result(instance, status, schedule, bound, start, True, extras, message=message, report=report)

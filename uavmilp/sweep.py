@@ -235,7 +235,8 @@ def run_task(task: Task) -> dict[str, Any]:
         opts = dict(task.milp) if task.method == "milp" else {}
         r = solve(inst, task.method, **opts)
         cheap = combinatorial_bound(slot)
-        best = max(b for b in (r.bound, cheap) if b is not None) if (r.bound or cheap) else None
+        known = [b for b in (r.bound, cheap) if b is not None]
+        best = max(known) if known else None
         row.update(
             status=r.status,
             fleet=r.uavs,

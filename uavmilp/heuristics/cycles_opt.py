@@ -164,7 +164,6 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
                     costs.append(float(rows_for(len(c.subareas), d)))
     except InputError:
         pass
-    exact: set[int] = set()
     rounds = 0
     while True:
         rounds += 1
@@ -187,7 +186,6 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
             continue
         changed = False
         for col, b in zip(chosen, built.cycles):
-            exact.add(col)
             if b.rows != costs[col]:
                 costs[col] = float(b.rows)
                 changed = True
