@@ -21,14 +21,14 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from uavmilp.network import build_network
+from uavmilp.solver import _compile, solve_milp
 
 from uavmilp import discretize, read_instance, solve, uniform_instance
 from uavmilp.generate import Energies, generate
 from uavmilp.milp.aggregated import build_aggregated_model
 from uavmilp.milp.highs import new_highs
-from uavmilp.network import build_network
 from uavmilp.schedule import COVER
-from uavmilp.solver import _compile, solve_milp
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -19,10 +19,10 @@ import time
 
 import pandas as pd
 from pyomo.contrib import appsi
+from uavmilp.solver import _compile
 
 from uavmilp import uniform_instance
 from uavmilp.milp.paper import build_paper_model
-from uavmilp.solver import _compile
 
 
 def best(fn, repeat=3):

@@ -14,9 +14,9 @@ from __future__ import annotations
 import argparse
 
 import pandas as pd
+from uavmilp.solver import solve_milp
 
 from uavmilp import solve, uniform_instance
-from uavmilp.solver import solve_milp
 
 
 def row(inst, time_limit, **opts):

@@ -2,9 +2,8 @@ from __future__ import annotations
 
 from hypothesis import HealthCheck, given, settings
 
-from uavmilp import InputError, solve, uniform_instance
+from uavmilp import MilpParams, solve, solve_milp, uniform_instance
 from uavmilp.bounds import combinatorial_bound, uav_cover_capacity
-from uavmilp.solver import solve_milp
 
 from .exhaustive import min_fleet
 from .strategies import tiny_instances
@@ -33,16 +32,15 @@ def test_bounds_never_exceed_a_verified_fleet(inst):
     cheap = combinatorial_bound(inst)
     fleets = []
     for method in ("spares", "sm", "cle"):
-        try:
-            r = solve(inst, method)
-        except (InputError, RuntimeError):
+        r = solve(inst, method)
+        if r.schedule is None:
             continue
         assert r.verified
         fleets.append(r.uavs)
-    exact = solve_milp(inst, force=True)
+    exact = solve_milp(inst, MilpParams(force=True))
     if exact.status == "optimal":
         fleets.append(exact.uavs)
-        lp = exact.extras.get("lp_bound")
+        lp = None if exact.stats is None else exact.stats.lp_bound
         assert lp is None or lp <= exact.uavs
         assert exact.bound <= exact.uavs
     if inst.mode == "horizon":

@@ -35,7 +35,8 @@ def test_solve_cle_json_on_paper(capsys, paper_path, tmp_path):
 def test_solve_table(capsys, paper_path):
     code, out, _ = run(capsys, "solve", paper_path, "--method", "sm")
     assert code == 0
-    assert "paper's count N + sum(k)   32" in out and "verified fleet (uavs)      32" in out
+    assert "paper's count N + Σk" in out and "32   (Theorem 2, not a verified schedule)" in out
+    assert "UAVs (verified fleet)       32   (verified)" in out
 
 
 def test_verify_reports_violations(capsys, tmp_path):
@@ -86,7 +87,9 @@ def test_discretize_and_show(capsys, paper_path, tmp_path):
     code, out, _ = run(capsys, "show", out_file, "--json")
     assert code == 0 and json.loads(out)["kind"] == "slotted"
     code, out, _ = run(capsys, "show", paper_path)
-    assert code == 0 and "hover_power_w" in out
+    assert code == 0 and "hover power" in out and " W" in out and "battery E" in out and "Wh" in out
+    code, out, _ = run(capsys, "show", paper_path, "--json")
+    assert json.loads(out)["hover_power_w"] > 0
 
 
 def test_bad_option_value_exit_2(capsys, data_dir):

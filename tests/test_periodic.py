@@ -10,11 +10,10 @@ from __future__ import annotations
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from uavmilp import InputError, schedule_from_dict, solve, uniform_instance, verify
+from uavmilp import InputError, MilpParams, schedule_from_dict, solve, solve_milp, uniform_instance, verify
 from uavmilp.bounds import combinatorial_bound
 from uavmilp.heuristics.spares import uniform_fleet
 from uavmilp.schedule import SCHEDULE_FORMAT
-from uavmilp.solver import solve_milp
 
 from .strategies import tiny_instances
 
@@ -88,7 +87,7 @@ def test_needs_initial_states():
 def test_uniform_closed_form_when_dwell_divides_period(n, dwell, tc, period):
     inst = uniform_instance(n, period, dwell + 2, 1, 1, tc, mode="periodic")
     expect = uniform_fleet(n, dwell, tc)
-    r = solve_milp(inst, force=True)
+    r = solve_milp(inst, MilpParams(force=True))
     assert r.status == "optimal" and r.uavs == expect and r.verified
     assert solve(inst, "spares").uavs == expect
     assert combinatorial_bound(inst) == expect
@@ -99,25 +98,23 @@ def test_uniform_closed_form_when_dwell_divides_period(n, dwell, tc, period):
 def test_periodic_optimum_below_every_heuristic(inst):
     fleets = {}
     for method in ("spares", "sm", "cle"):
-        try:
-            r = solve(inst, method)
-        except (InputError, RuntimeError):
+        r = solve(inst, method)
+        if r.schedule is None:
             continue
         assert r.verified and verify(inst, r.schedule).ok
         fleets[method] = r.uavs
     assume(fleets)
-    exact = solve_milp(inst, force=True)
+    exact = solve_milp(inst, MilpParams(force=True))
     assert exact.status == "optimal" and exact.verified
     assert all(exact.uavs <= f for f in fleets.values())
     assert exact.bound <= exact.uavs
 
 
-def test_network_too_large_keeps_the_warm_start(monkeypatch):
-    from uavmilp import network
-
-    monkeypatch.setattr(network, "MAX_ARCS", 50)
+def test_network_too_large_keeps_the_warm_start():
     inst = uniform_instance(2, 12, 10, 1, 1, 2)
-    r = solve_milp(inst, force=True)
-    assert r.status in ("feasible", "optimal") and r.verified and "too large" in r.message
-    r = solve_milp(inst, force=True, warm_start=False)
-    assert r.status == "no_solution" and r.uavs is None
+    tiny = 1e-5  # GB: a few arcs' worth
+    r = solve_milp(inst, MilpParams(force=True, memory_limit_gb=tiny, auto_resolution=False))
+    assert r.status in ("feasible", "optimal") and r.verified and "GB" in r.message
+    assert r.termination == "too_large"
+    r = solve_milp(inst, MilpParams(force=True, warm_start=False, memory_limit_gb=tiny, auto_resolution=False))
+    assert r.status == "no_solution" and r.uavs is None and r.termination == "too_large"

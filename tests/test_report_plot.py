@@ -46,7 +46,7 @@ def test_gantt_axes_hold_the_schedule():
 def test_cycle_map_draws_every_cycle(paper_path):
     phys = read_instance(paper_path)
     r = solve(phys, "cle")
-    cycles = [c["subareas"] for c in r.extras["cycles"]]
+    cycles = [list(c.subareas) for c in r.stats.cycles]
     fig = cycle_map(phys.points_m, cycles, "t")
     lines = fig.axes[0].get_lines()
     assert len(lines) == 5

@@ -1,128 +1,165 @@
-"""The ``uavmilp`` command line (SPEC §7). ``main(argv) -> int``.
+"""The ``uavmilp`` command line. ``main(argv) -> int``.
 
-Exit status: 0 success, 1 a schedule with violations (``verify``) or a solve
-that ended in error, 2 bad input (nothing written).
+Exit status: 0 success (including an instance proven infeasible), 1 a
+schedule with violations (``verify``) or a solve that ended in error, 2 bad
+input or a bad option (nothing written). No traceback reaches a user: an
+unexpected failure is one line on stderr and exit status 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import __version__
-from .discretize import discretize
+from .discretize import as_slotted, discretize
 from .errors import InputError
 from .instance import SlottedInstance
 from .io import dumps, read_instance, read_schedule, write_atomic, write_instance
-from .methods import METHODS, slotted, solve
-from .physical import PhysicalInstance, physical_from_dict
-from .result import Result
+from .physical import PhysicalInstance
+from .progress import Clock
 from .verify import verify
+
+Command = Callable[[argparse.Namespace], int]
+
+
+def _methods_help() -> str:
+    from .heuristics import HEURISTICS
+
+    lines = [f"{name}: {h.summary}" for name, h in HEURISTICS.items()]
+    return "; ".join([*lines, "milp: the exact MILP (HiGHS), proven optimal or with a proven bound"])
+
+
+def _add_milp_options(s: argparse.ArgumentParser) -> None:
+    """One option per MilpParams field, from the field's metadata."""
+    from .milp import FORMULATIONS, MilpParams
+
+    g = s.add_argument_group("MILP options (--method milp)")
+    for f in dataclasses.fields(MilpParams):
+        meta = f.metadata
+        dest = f"milp_{f.name}"
+        if f.type in ("bool", bool):
+            action = "store_false" if meta.get("negate") else "store_true"
+            g.add_argument(meta["flag"], dest=dest, action=action, default=None, help=meta["help"])
+            continue
+        kind = {"float | None": float, "int | None": int, "float": float, "str": str}[str(f.type)]
+        extra: dict[str, Any] = {"choices": list(FORMULATIONS)} if f.name == "formulation" else {}
+        metavar = {"time_limit_s": "S", "gap": "G", "threads": "N", "resolution": "E", "memory_limit_gb": "GB"}
+        g.add_argument(
+            meta["flag"], dest=dest, type=kind, default=None, metavar=metavar.get(f.name), help=meta["help"], **extra
+        )
+    g.add_argument("--warm-start", metavar="SCHEDULE", help="start from this schedule file (it must verify)")
 
 
 def _parser() -> argparse.ArgumentParser:
+    from .solving import METHODS
+
     p = argparse.ArgumentParser(
         prog="uavmilp",
-        description="Fewest UAVs for continuous coverage with recharging: exact MILPs, heuristics, a verifier.",
+        description="Fewest UAVs for continuous coverage with recharging: exact MILPs, heuristics, a verifier. "
+        "File formats and result keys: docs/formats.md.",
     )
     p.add_argument("--version", action="version", version=f"uavmilp {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     s = sub.add_parser("solve", help="run a method on an instance and verify its schedule")
     s.add_argument("instance", help="slotted or physical instance (JSON)")
-    s.add_argument("--method", choices=METHODS, default="cle")
+    s.add_argument(
+        "--method", choices=METHODS, default="cle", metavar="METHOD",
+        help=f"one of {', '.join(METHODS)} (default: cle). {_methods_help()}",
+    )  # fmt: skip
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    s.add_argument("--schedule-out", metavar="FILE", help="write the verified schedule here")
-    s.add_argument("--time-limit", type=float, default=None, metavar="S", help="MILP time limit in seconds")
-    s.add_argument("--gap", type=float, default=None, metavar="G", help="MILP relative gap to stop at")
-    s.add_argument("--threads", type=int, default=None, metavar="N", help="HiGHS threads")
-    s.add_argument(
-        "--formulation",
-        choices=("aggregated", "paper"),
-        default="aggregated",
-        help="MILP formulation: the symmetry-free flow (default) or the paper's x/y/z",
-    )
-    s.add_argument(
-        "--resolution",
-        type=float,
-        default=None,
-        metavar="E",
-        help="aggregated model: round consumptions up to multiples of E (conservative)",
-    )
-    s.add_argument("--no-warm-start", action="store_true", help="MILP without the heuristic warm start")
-    s.add_argument("--no-symmetry", action="store_true", help="MILP without symmetry breakers")
-    s.add_argument("--verbose", action="store_true", help="show the HiGHS log on stderr")
-    s.add_argument(
-        "--force-solve", action="store_true", help="solve the MILP even when a heuristic already meets the bound"
-    )
+    s.add_argument("--schedule-out", metavar="FILE", help="write the verified schedule here (JSON)")
+    _add_milp_options(s)
 
-    v = sub.add_parser("verify", help="check a schedule against an instance")
-    v.add_argument("instance")
-    v.add_argument("schedule")
-    v.add_argument("--json", action="store_true")
+    v = sub.add_parser("verify", help="check a schedule against an instance (exit 0 valid, 1 violations, 2 bad input)")
+    v.add_argument("instance", help="slotted or physical instance (JSON)")
+    v.add_argument("schedule", help="schedule (JSON)")
+    v.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     d = sub.add_parser("discretize", help="physical instance -> slotted instance")
-    d.add_argument("physical")
-    d.add_argument("-o", "--output", required=True, metavar="SLOTTED")
+    d.add_argument("physical", help="physical instance (JSON)")
+    d.add_argument("-o", "--output", required=True, metavar="SLOTTED", help="where to write the slotted instance")
 
-    sh = sub.add_parser("show", help="summarise an instance")
-    sh.add_argument("instance")
-    sh.add_argument("--json", action="store_true")
+    sh = sub.add_parser("show", help="summarise an instance, with units")
+    sh.add_argument("instance", help="slotted or physical instance (JSON)")
+    sh.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
-    g = sub.add_parser("generate", help="write a seeded instance of a family")
-    g.add_argument("family", choices=("uniform-grid", "grid", "line", "random", "table2"))
-    g.add_argument("-o", "--output", required=True)
-    for name, typ, default in (
-        ("rows", int, 3),
-        ("cols", int, 3),
-        ("n", int, 5),
-        ("horizon", int, 24),
-        ("seed", int, 0),
-        ("side", float, 3.0),
-        ("battery", float, 20.0),
-        ("cover", float, 2.0),
-        ("move-base", float, 1.0),
-        ("move-per-unit", float, 1.0),
-        ("step", float, 1.0),
-        ("charge-slots", int, 2),
-        ("battery-wh", float, 880.0),
-        ("charge-min", float, 5.0),
-        ("slot-min", float, 2.5),
-        ("duration-min", float, 480.0),
-    ):
-        g.add_argument(f"--{name}", type=typ, default=default)
-    g.add_argument("--mode", choices=("horizon", "periodic"), default="horizon")
+    _add_generate(sub)
 
     sw = sub.add_parser("sweep", help="run methods x instances from a TOML config, resumable")
-    sw.add_argument("config")
-    sw.add_argument("--workers", type=int, default=1, help="local worker processes")
-    sw.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster")
-    sw.add_argument("--no-progress", action="store_true")
+    sw.add_argument("config", help="sweep config (TOML, docs/benchmarking.md)")
+    sw.add_argument("--workers", type=int, default=1, help="local worker processes (default: 1)")
+    sw.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster at ADDRESS")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     rp = sub.add_parser("report", help="markdown gap report of sweep results")
-    rp.add_argument("results")
+    rp.add_argument("results", help="results CSV written by `uavmilp sweep`")
 
-    pl = sub.add_parser("plot", help="Gantt chart of a schedule, a cycle map, or a sweep figure")
-    pl.add_argument("file", help="schedule JSON, instance (with --map) or results CSV")
-    pl.add_argument("-o", "--output", required=True, metavar="PNG")
+    pl = sub.add_parser("plot", help="Gantt chart of a schedule, a cycle map, or a figure of sweep results")
+    pl.add_argument("file", help="a schedule (JSON), a physical instance (with --map) or a results CSV")
+    pl.add_argument("-o", "--output", required=True, metavar="FILE", help="image file (png, pdf, svg, ...)")
     pl.add_argument("--instance", help="the instance a schedule belongs to")
-    pl.add_argument("--map", action="store_true", help="draw the cycles (or relief flights) of --method")
-    pl.add_argument("--method", default="cle", choices=("sm", "cle", "spares", "cycles-opt"))
-    pl.add_argument("--title", default=None)
+    pl.add_argument("--map", action="store_true", help="draw the cycles (or relief flights) of --method on a map")
+    pl.add_argument(
+        "--method", default="cle", choices=[m for m in METHODS if m != "milp"], help="method for --map (default: cle)"
+    )
+    pl.add_argument("--title", default=None, help="figure title (default: made from the input)")
     return p
 
 
+def _add_generate(sub: Any) -> None:
+    from .generate import FAMILIES
+
+    g = sub.add_parser(
+        "generate",
+        help="write a seeded instance of a family",
+        description="Slotted families (uniform-grid, grid, line, random): station at the origin, subareas at unit "
+        "spacing, a move costs move-base + move-per-unit x distance rounded up to --step. "
+        "table2: a physical instance around the paper's Table II.",
+    )
+    g.add_argument("family", choices=FAMILIES, help="instance family")
+    g.add_argument("-o", "--output", required=True, help="where to write the instance (JSON)")
+    opts: list[tuple[str, type, Any, str]] = [
+        ("rows", int, None, "grid rows (default: 3; table2: 4)"),
+        ("cols", int, None, "grid columns (default: 3; table2: 4)"),
+        ("n", int, 5, "subareas of line and random (default: %(default)s)"),
+        ("horizon", int, 24, "slotted families: horizon T in slots, or the period P (default: %(default)s)"),
+        ("seed", int, 0, "random: seed of the points (default: %(default)s)"),
+        ("side", float, 3.0, "random: side of the square, in distance units (default: %(default)s)"),
+        ("battery", float, 20.0, "battery E, in energy units (default: %(default)s)"),
+        ("cover", float, 2.0, "energy of one covering slot (default: %(default)s)"),
+        ("move-base", float, 1.0, "energy of any move (default: %(default)s)"),
+        ("move-per-unit", float, 1.0, "extra move energy per distance unit (default: %(default)s)"),
+        ("step", float, 1.0, "round move energies up to multiples of this (default: %(default)s)"),
+        ("charge-slots", int, 2, "slots of charging after each arrival, Tc (default: %(default)s)"),
+        ("battery-wh", float, 880.0, "table2: battery in Wh (default: %(default)s)"),
+        ("charge-min", float, 5.0, "table2: charging (battery swap) time in minutes (default: %(default)s)"),
+        ("slot-min", float, 2.5, "table2: travel time per hop = slot length, minutes (default: %(default)s)"),
+        ("duration-min", float, 480.0, "table2: coverage duration in minutes (default: %(default)s)"),
+    ]
+    for name, typ, default, text in opts:
+        g.add_argument(f"--{name}", type=typ, default=default, help=text)
+    g.add_argument("--mode", choices=("horizon", "periodic"), default="horizon", help="(default: %(default)s)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    clock = Clock()  # the time limit counts from here
     parser = _parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
         return int(exc.code or 0)
+    args.clock = clock
     try:
         return _COMMANDS[args.command](args)
     except InputError as exc:
@@ -131,82 +168,72 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("uavmilp: interrupted", file=sys.stderr)
         return 130
+    except (MemoryError, RecursionError) as exc:
+        print(f"uavmilp: error: the input is too large or too deeply nested ({type(exc).__name__})", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug: one line, never a traceback
+        print(f"uavmilp: internal error: {type(exc).__name__}: {exc} (please report it)", file=sys.stderr)
+        return 1
+
+
+def check_output_path(path: str, option: str) -> None:
+    """Refuse an output path before any work: its folder must exist and be writable."""
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    if target.is_dir():
+        raise InputError(option, path, "is a directory, not a file")
+    if not folder.is_dir():
+        raise InputError(option, path, f"its folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        raise InputError(option, path, "cannot be written (permission denied)")
+
+
+def _milp_params(args: argparse.Namespace) -> tuple[Any, list[str]]:
+    """MilpParams from the MILP options, and the flags the user set."""
+    from .milp import MilpParams
+
+    given: dict[str, Any] = {}
+    for f in dataclasses.fields(MilpParams):
+        value = getattr(args, f"milp_{f.name}")
+        if value is not None:
+            given[f.name] = value
+    flags = [MilpParams.flag(name) for name in given]
+    if args.warm_start:
+        flags.append("--warm-start")
+    try:
+        return MilpParams(**given), flags
+    except InputError as exc:  # name the flag the user typed
+        raise InputError(MilpParams.flag(exc.field), exc.value, exc.why) from None
 
 
 def _solve(args: argparse.Namespace) -> int:
+    from .solving import solve
+
+    if args.schedule_out:
+        check_output_path(args.schedule_out, "--schedule-out")
+    params, flags = _milp_params(args)
     instance = read_instance(args.instance)
-    options: dict[str, Any] = {}
-    if args.method == "milp":
-        for key in ("time_limit", "gap", "threads"):
-            value = getattr(args, key)
-            if value is not None:
-                if value < 0 or (key == "threads" and value < 1):
-                    raise InputError(f"--{key.replace('_', '-')}", value, "must be positive")
-                options[key] = value
-        options["formulation"] = args.formulation
-        if args.resolution is not None:
-            if not args.resolution > 0:
-                raise InputError("--resolution", args.resolution, "must be > 0")
-            options["resolution"] = args.resolution
-        options["warm_start"] = not args.no_warm_start
-        options["symmetry"] = not args.no_symmetry
-        options["verbose"] = args.verbose
-        options["force"] = args.force_solve
-        options["progress"] = sys.stderr
-    result = solve(instance, args.method, **options)
-    if args.schedule_out and result.schedule is not None and result.verified:
-        write_atomic(args.schedule_out, dumps(result.schedule.to_dict()))
-    if args.json:
-        print(json.dumps(result.to_dict()))
+    warm = read_schedule(args.warm_start) if args.warm_start else None
+    if args.method != "milp":
+        if flags:
+            print(f"uavmilp: note: {', '.join(flags)} apply to --method milp only; ignored", file=sys.stderr)
+        result = solve(instance, args.method, clock=args.clock)
     else:
-        print(_table(result))
+        result = solve(instance, "milp", params, warm, progress=sys.stderr, clock=args.clock)
+    if args.schedule_out and result.verified and result.schedule is not None:
+        write_atomic(args.schedule_out, dumps(result.schedule.to_dict()))
+        print(f"uavmilp: wrote the {result.uavs}-UAV schedule to {args.schedule_out}", file=sys.stderr)
+    print(json.dumps(result.to_dict()) if args.json else result.summary())
     return 1 if result.status == "error" else 0
 
 
-def _table(r: Result) -> str:
-    lines = [f"instance  {r.instance}", f"method    {r.method}", f"status    {r.status}"]
-    if r.message:
-        lines.append(f"message   {r.message}")
-    cycles = r.extras.get("cycles")
-    if cycles:
-        lines.append("")
-        lines.append(f"{'cycle':>5}  {'subareas':<24} {'k (paper)':>9} {'k (slots)':>9} {'dwell':>5}")
-        for i, c in enumerate(cycles, 1):
-            subs = " ".join(str(j) for j in c["subareas"])
-            lines.append(f"{i:>5}  {subs:<24} {c['spares']:>9} {c['slotted_spares']:>9} {c['dwell_slots']:>5}")
-        lines.append("")
-        lines.append(f"paper's count N + sum(k)   {r.extras['paper_uavs']}")
-    lines.append(f"verified fleet (uavs)      {r.uavs}   ({'verified' if r.verified else 'NOT verified'})")
-    if r.additional_uavs is not None:
-        lines.append(f"additional UAVs            {r.additional_uavs}")
-    lines.append(f"proven lower bound         {r.bound}")
-    gap = r.gap
-    lines.append(f"gap                        {'-' if gap is None else f'{100 * gap:.1f}%'}")
-    for key in ("warm_start_uavs", "build_s", "handoff_s", "solve_s"):
-        if key in r.extras:
-            lines.append(f"{key.replace('_', ' '):<27}{r.extras[key]}")
-    if r.certified and r.method != "milp":
-        lines.append("certified optimal: the verified fleet equals a proven lower bound, no MILP needed")
-    lines.append(f"time                       {r.time_s:.3f} s")
-    return "\n".join(lines)
-
-
 def _verify(args: argparse.Namespace) -> int:
-    instance = slotted(read_instance(args.instance))
+    instance = as_slotted(read_instance(args.instance))
     schedule = read_schedule(args.schedule)
     report = verify(instance, schedule)
     if args.json:
-        print(
-            json.dumps(
-                {
-                    "valid": report.ok,
-                    "uavs": report.fleet,
-                    "violations": [
-                        {"rule": v.rule, "uav": v.uav, "slot": v.slot, "message": v.message} for v in report.violations
-                    ],
-                }
-            )
-        )
+        violations = [{"rule": v.rule, "uav": v.uav, "slot": v.slot, "message": v.message} for v in report.violations]
+        print(json.dumps({"valid": report.ok, "uavs": report.fleet, "violations": violations}))
     elif report.ok:
         print(f"valid: {report.fleet} UAVs, every rule holds")
     else:
@@ -217,63 +244,84 @@ def _verify(args: argparse.Namespace) -> int:
 
 
 def _discretize(args: argparse.Namespace) -> int:
+    check_output_path(args.output, "--output")
     physical = read_instance(args.physical)
     if not isinstance(physical, PhysicalInstance):
-        raise InputError("physical", args.physical, "is already a slotted instance")
-    write_instance(args.output, discretize(physical))
+        raise InputError("physical", args.physical, "is already a slotted instance (expected uavmilp-physical/1)")
+    slotted = discretize(physical)
+    write_instance(args.output, slotted)
+    print(f"uavmilp: wrote the slotted instance ({slotted.subareas} subareas, T = {slotted.horizon}) to {args.output}")
     return 0
 
 
 def _show(args: argparse.Namespace) -> int:
     raw = read_instance(args.instance)
-    inst: SlottedInstance = slotted(raw)
-    off = inst.move[~np.eye(inst.subareas + 1, dtype=bool)]
-    info: dict[str, Any] = {
-        "name": inst.name,
-        "kind": "physical" if isinstance(raw, PhysicalInstance) else "slotted",
-        "subareas": inst.subareas,
-        "mode": inst.mode,
-        "horizon": inst.horizon,
-        "battery": inst.battery,
-        "cover_energy": [float(inst.cover[1:].min()), float(inst.cover[1:].max())],
-        "move_energy": [float(off.min()), float(off.max())],
-        "charge_slots": inst.charge_slots,
-        "uniform": inst.is_uniform,
-        "direct_cover_slots": [inst.direct_cover_slots(j) for j in range(1, inst.subareas + 1)],
-    }
-    if isinstance(raw, PhysicalInstance):
-        info.update(
-            hover_power_w=round(raw.hover_power_w, 3),
-            transmit_power_w=raw.transmit_power_w,
-            travel_power_w=round(raw.travel_power_w, 3),
-            slot_min=raw.slot_min,
-        )
+    info = _describe(raw)
     if args.json:
-        print(json.dumps(info))
-    else:
-        width = max(len(k) for k in info)
-        for k, v in info.items():
-            if isinstance(v, list) and len(v) > 12:
-                v = f"{v[:12]} ... ({len(v)} values)"
-            print(f"{k:<{width}}  {v}")
+        print(json.dumps({key: value for key, _, value, _ in info}))
+        return 0
+    width = max(len(label) for _, label, _, _ in info)
+    for _, label, value, unit in info:
+        if isinstance(value, list) and len(value) > 12:
+            value = f"{value[:12]} ... ({len(value)} values)"
+        print(f"{label:<{width}}  {value}{'  ' + unit if unit else ''}")
     return 0
+
+
+def _describe(raw: SlottedInstance | PhysicalInstance) -> list[tuple[str, str, Any, str]]:
+    """Every number of ``show``: (JSON key, label, value, unit)."""
+    inst = as_slotted(raw)
+    physical = isinstance(raw, PhysicalInstance)
+    energy = "Wh" if physical else "energy units"
+    off = inst.move[~np.eye(inst.subareas + 1, dtype=bool)]
+    length = "period P" if inst.mode == "periodic" else "horizon T"
+    info: list[tuple[str, str, Any, str]] = [
+        ("name", "name", inst.name, ""),
+        ("kind", "kind", "physical" if physical else "slotted", ""),
+        ("subareas", "subareas N", inst.subareas, ""),
+        ("mode", "mode", inst.mode, ""),
+        ("horizon", length, inst.horizon, "slots"),
+        ("battery", "battery E", inst.battery, energy),
+        ("cover_energy_min", "cover energy, least", float(inst.cover[1:].min()), f"{energy} per slot"),
+        ("cover_energy_max", "cover energy, most", float(inst.cover[1:].max()), f"{energy} per slot"),
+        ("move_energy_min", "move energy, least", float(off.min()), f"{energy} per move"),
+        ("move_energy_max", "move energy, most", float(off.max()), f"{energy} per move"),
+        ("charge_slots", "charge slots Tc", inst.charge_slots, "slots after each arrival"),
+        ("uniform", "uniform energies", inst.is_uniform, ""),
+        (
+            "direct_cover_slots",
+            "cover slots of a direct sortie 0 -> j -> 0",
+            [inst.direct_cover_slots(j) for j in range(1, inst.subareas + 1)],
+            "slots, per subarea j",
+        ),
+    ]
+    if isinstance(raw, PhysicalInstance):
+        info += [
+            ("hover_power_w", "hover power", round(raw.hover_power_w, 3), "W"),
+            ("transmit_power_w", "transmit power", raw.transmit_power_w, "W"),
+            ("travel_power_w", "travel power", round(raw.travel_power_w, 3), "W"),
+            ("slot_min", "slot (travel time per hop)", raw.slot_min, "min"),
+        ]
+    return info
 
 
 def _generate(args: argparse.Namespace) -> int:
     from .generate import Energies, generate, table2
+    from .physical import physical_from_dict
 
+    check_output_path(args.output, "--output")
     if args.family == "table2":
-        data = table2(
-            args.rows, args.cols, args.battery_wh, args.charge_min, args.slot_min, args.duration_min, args.mode
-        )
+        rows, cols = args.rows or 4, args.cols or 4
+        data = table2(rows, cols, args.battery_wh, args.charge_min, args.slot_min, args.duration_min, args.mode)
         physical_from_dict(data)  # validate before writing
         write_atomic(args.output, dumps(data))
+        print(f"uavmilp: wrote the physical instance {data['name']} to {args.output}")
         return 0
     en = Energies(args.battery, args.cover, args.move_base, args.move_per_unit, args.step, args.charge_slots)
     inst = generate(
         args.family,
-        rows=args.rows,
-        cols=args.cols,
+        rows=args.rows or 3,
+        cols=args.cols or 3,
         n=args.n,
         side=args.side,
         horizon=args.horizon,
@@ -282,6 +330,7 @@ def _generate(args: argparse.Namespace) -> int:
         energies=en,
     )
     write_instance(args.output, inst)
+    print(f"uavmilp: wrote the instance {inst.name} to {args.output}")
     return 0
 
 
@@ -306,32 +355,36 @@ def _report(args: argparse.Namespace) -> int:
 def _plot(args: argparse.Namespace) -> int:
     from . import plot
 
+    check_output_path(args.output, "--output")
     if args.file.endswith(".csv"):
         from .report import read_results
 
         df = read_results(args.file)
         plot.sweep_figure(df, "value", args.title or str(df["sweep"].iloc[0]), args.output)
+        print(f"uavmilp: wrote {args.output}")
         return 0
     if args.map:
+        from .solving import solve
+
         raw = read_instance(args.file)
         if not isinstance(raw, PhysicalInstance):
             raise InputError("file", args.file, "--map needs a physical instance (it has coordinates)")
         r = solve(raw, args.method)
-        if "cycles" in r.extras:
-            cycles = [c["subareas"] for c in r.extras["cycles"]]
-        else:  # relief flights: every subarea on its own
-            cycles = [[j] for j in range(1, raw.subareas + 1)]
+        stats = r.stats
+        cycles = [list(c.subareas) for c in getattr(stats, "cycles", ())] or [[j] for j in range(1, raw.subareas + 1)]
         title = args.title or f"{raw.name}: {args.method}, {r.uavs} UAVs (verified)"
         plot.cycle_map(raw.points_m, cycles, title, args.output)
+        print(f"uavmilp: wrote {args.output}")
         return 0
     if not args.instance:
         raise InputError("--instance", None, "a schedule plot needs the instance it belongs to")
-    instance = slotted(read_instance(args.instance))
+    instance = as_slotted(read_instance(args.instance))
     plot.gantt(instance, read_schedule(args.file), args.output)
+    print(f"uavmilp: wrote {args.output}")
     return 0
 
 
-_COMMANDS = {
+_COMMANDS: dict[str, Command] = {
     "solve": _solve,
     "verify": _verify,
     "discretize": _discretize,

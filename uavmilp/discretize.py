@@ -74,3 +74,19 @@ def _up(wh: float) -> float:
 
 def _down(wh: float) -> float:
     return round(math.floor(wh / ENERGY_STEP_WH) * ENERGY_STEP_WH, 6)
+
+
+def as_slotted(instance: SlottedInstance | PhysicalInstance) -> SlottedInstance:
+    """The slotted instance itself, or the discretization of a physical one.
+
+    Parameters
+    ----------
+    instance
+        A slotted or a physical instance.
+
+    Returns
+    -------
+    SlottedInstance
+        What the solvers and the verifier read.
+    """
+    return discretize(instance) if isinstance(instance, PhysicalInstance) else instance

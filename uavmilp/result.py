@@ -1,64 +1,271 @@
-"""Result and status types, as linopy separates them: the solver's termination
-and the solution's status are distinct, and every result carries a proven
-bound and a gap (SPEC §7).
+"""What every method returns: a typed :class:`Result`.
+
+As linopy does, the solver's *termination* (why it stopped) and the result's
+*status* (what the answer is) are kept apart. Every result carries a proven
+lower bound and a gap. ``uavs`` is always the fleet of a schedule that the
+verifier accepted, or None; the paper's own accounting of the cycle heuristics
+is reported beside it as ``paper_uavs``.
+
+Results are built in one place only (:mod:`uavmilp.solve`), by one status
+rule:
+
+* ``infeasible``: proven that no schedule exists (within ``max_uavs``).
+* ``optimal``: a verified schedule whose fleet equals a proven lower bound.
+* ``feasible``: a verified schedule, with the best proven bound.
+* ``no_solution``: no schedule found (a limit, or a heuristic that cannot
+  handle the instance), and none proven impossible.
+* ``error``: the solver failed with nothing to show, or the verifier rejected
+  the schedule a method produced (a bug, reported with the broken rules).
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 from .schedule import Schedule
 from .verify import Report
 
-Status = Literal["optimal", "feasible", "infeasible", "no_solution", "error"]
+
+class Status(enum.StrEnum):
+    """What the answer is (SPEC §7 ``status``)."""
+
+    OPTIMAL = "optimal"
+    FEASIBLE = "feasible"
+    INFEASIBLE = "infeasible"
+    NO_SOLUTION = "no_solution"
+    ERROR = "error"
+
+
+class Termination(enum.StrEnum):
+    """Why the method stopped."""
+
+    COMPLETED = "completed"  # a heuristic ran to its end
+    BOUND_MET = "bound_met"  # a verified schedule met a proven bound: no search needed
+    OPTIMAL = "optimal"  # HiGHS proved optimality
+    INFEASIBLE = "infeasible"  # proven infeasible
+    CUTOFF = "cutoff"  # proven: no schedule below the objective cutoff
+    TIME_LIMIT = "time_limit"
+    ITERATION_LIMIT = "iteration_limit"
+    INTERRUPTED = "interrupted"
+    MEMORY_LIMIT = "memory_limit"
+    TOO_LARGE = "too_large"  # the model would not fit the memory budget
+    UNSUPPORTED = "unsupported"  # the method cannot handle this instance
+    SOLVER_ERROR = "solver_error"
+
+
+class BoundSource(enum.StrEnum):
+    """Where the proven lower bound comes from (docs/bounds.md)."""
+
+    COMBINATORIAL = "combinatorial"
+    LP = "lp"  # the LP relaxation of the exact (or a relaxed) model, rounded up
+    MILP = "milp"  # HiGHS's dual bound, rounded up
+    RELAXED = "relaxed"  # the optimum of a relaxed (rounded-down) discretisation
+    DESCENT = "descent"  # a fleet proven infeasible one below
+
+
+@dataclass(frozen=True)
+class CycleInfo:
+    """One cycle of a cycle heuristic.
+
+    Attributes
+    ----------
+    subareas
+        The cycle's subareas in visiting order.
+    spares
+        k, the spares the paper's Theorem 2 gives the cycle (continuous time
+        on a physical instance).
+    slotted_spares
+        The UAVs beyond ``len(subareas)`` that its verified slotted schedule
+        uses.
+    dwell_slots
+        Slots each UAV covers each subarea of the cycle per sortie.
+    coverage_per_subarea
+        T_cov / n of Theorem 2, in minutes (physical) or slots, when known.
+    """
+
+    subareas: tuple[int, ...]
+    spares: int
+    slotted_spares: int
+    dwell_slots: int
+    coverage_per_subarea: float | None = None
+
+
+@dataclass(frozen=True)
+class CycleStats:
+    """Statistics of SM, CLE and cycles-opt.
+
+    ``paper_uavs`` is the paper's own count N + Σk (None for cycles-opt, which
+    the paper does not have); ``setting`` says whether the cycles were found in
+    continuous time (a physical instance) or in slots.
+    """
+
+    cycles: tuple[CycleInfo, ...]
+    paper_uavs: int | None
+    setting: str
+    candidates: int | None = None
+    optimal_among: str | None = None
+    notes: tuple[str, ...] = ()
+
+    def to_dict(self, subareas: int) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "cycles": [
+                {
+                    "subareas": list(c.subareas),
+                    "spares": c.spares,
+                    "slotted_spares": c.slotted_spares,
+                    "dwell_slots": c.dwell_slots,
+                    **({} if c.coverage_per_subarea is None else {"coverage_per_subarea": c.coverage_per_subarea}),
+                }
+                for c in self.cycles
+            ],
+            "setting": self.setting,
+        }
+        if self.paper_uavs is not None:
+            out["paper_uavs"] = self.paper_uavs
+            out["paper_additional_uavs"] = self.paper_uavs - subareas
+        if self.candidates is not None:
+            out["candidates"] = self.candidates
+        if self.optimal_among is not None:
+            out["optimal_among"] = self.optimal_among
+        if self.notes:
+            out["notes"] = list(self.notes)
+        return out
+
+
+@dataclass(frozen=True)
+class SparesStats:
+    """Statistics of the shared-spares heuristic: the fleet its plan predicts
+    and the longest direct sortie (in cover slots)."""
+
+    predicted_uavs: int
+    max_dwell_slots: int
+
+    def to_dict(self, subareas: int) -> dict[str, Any]:
+        return {"predicted_uavs": self.predicted_uavs, "max_dwell_slots": self.max_dwell_slots}
+
+
+@dataclass(frozen=True)
+class MilpStats:
+    """What the exact solver did: model sizes, phase times, bounds, warm start.
+
+    Times are wall-clock seconds; ``lp_bound`` is the LP relaxation's optimum
+    rounded up and ``dual_bound`` HiGHS's final dual bound (unrounded), both of
+    the model that was solved (see ``resolution``).
+    """
+
+    formulation: str
+    resolution: float | None = None
+    network_states: int | None = None
+    network_arcs: int | None = None
+    variables: int | None = None
+    constraints: int | None = None
+    network_s: float | None = None
+    build_s: float | None = None
+    handoff_s: float | None = None
+    lp_s: float | None = None
+    search_s: float | None = None
+    lp_bound: int | None = None
+    dual_bound: float | None = None
+    nodes: int | None = None
+    highs_status: str | None = None
+    warm_start_method: str | None = None
+    warm_start_uavs: int | None = None
+    warm_start_accepted: bool | None = None
+    notes: tuple[str, ...] = ()
+
+    def to_dict(self, subareas: int) -> dict[str, Any]:
+        out = {k: v for k, v in self.__dict__.items() if v is not None and k != "notes"}
+        if "dual_bound" in out:
+            out["milp_dual_bound"] = out.pop("dual_bound")
+        if self.notes:
+            out["notes"] = list(self.notes)
+        return out
+
+
+Stats = CycleStats | SparesStats | MilpStats
 
 
 @dataclass(frozen=True)
 class Result:
-    """What every method returns.
+    """The answer of one method on one instance.
 
-    ``uavs`` is always the fleet of the verified schedule behind it (or None).
-    ``bound`` is a proven lower bound on the optimal fleet, or None.
-    ``extras`` holds method-specific fields (cycles, paper_uavs, timings ...).
+    Attributes
+    ----------
+    instance, method
+        Names of the instance and the method.
+    status
+        :class:`Status`: optimal, feasible, infeasible, no_solution or error.
+    termination
+        :class:`Termination`: why the method stopped.
+    uavs
+        The fleet of the verified schedule behind the result, or None.
+    subareas
+        N, for ``additional_uavs``.
+    bound
+        A proven lower bound on the optimal fleet, or None.
+    bound_source
+        Where ``bound`` comes from.
+    time_s
+        Wall-clock seconds of the whole run.
+    verified
+        True when the verifier accepted the schedule behind ``uavs``.
+    schedule
+        That schedule (or the rejected one, for an ``error`` from the verifier).
+    report
+        The verifier's report on ``schedule``.
+    message
+        A sentence on what happened, for people.
+    stats
+        Per-method statistics (:class:`CycleStats`, :class:`SparesStats`,
+        :class:`MilpStats`) or None.
     """
 
     instance: str
     method: str
     status: Status
+    termination: Termination
     uavs: int | None
     subareas: int
     bound: int | None
+    bound_source: BoundSource | None
     time_s: float
     verified: bool
     schedule: Schedule | None = field(default=None, repr=False)
     report: Report | None = field(default=None, repr=False)
     message: str = ""
-    extras: dict[str, Any] = field(default_factory=dict)
+    stats: Stats | None = field(default=None, repr=False)
 
     @property
     def additional_uavs(self) -> int | None:
+        """The paper's "additional UAVs": ``uavs - N``."""
         return None if self.uavs is None else self.uavs - self.subareas
 
     @property
     def gap(self) -> float | None:
-        """(uavs - bound) / uavs; 0 when the fleet is proven optimal."""
+        """``(uavs - bound) / uavs``; 0 when the fleet is proven optimal, None
+        when either is unknown."""
         if not self.verified or self.uavs is None or self.bound is None or self.uavs == 0:
             return None
         return max(0.0, (self.uavs - self.bound) / self.uavs)
 
     @property
     def certified(self) -> bool:
+        """True when a proven bound equals the verified fleet."""
         return self.verified and self.uavs is not None and self.bound is not None and self.bound >= self.uavs
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON object of ``uavmilp solve --json`` (keys in docs/formats.md)."""
         out: dict[str, Any] = {
             "instance": self.instance,
             "method": self.method,
-            "status": self.status,
+            "status": str(self.status),
+            "termination": str(self.termination),
             "uavs": self.uavs,
             "additional_uavs": self.additional_uavs,
             "bound": self.bound,
+            "bound_source": None if self.bound_source is None else str(self.bound_source),
             "gap": self.gap,
             "certified": self.certified,
             "time_s": round(self.time_s, 6),
@@ -66,5 +273,109 @@ class Result:
         }
         if self.message:
             out["message"] = self.message
-        out.update(self.extras)
+        if self.report is not None and not self.report.ok:
+            out["violations"] = [str(v) for v in self.report.violations[:20]]
+        if self.stats is not None:
+            out.update(self.stats.to_dict(self.subareas))
         return out
+
+    def summary(self) -> str:
+        """The table that ``uavmilp solve`` prints."""
+        rows: list[tuple[str, Any]] = [
+            ("instance", self.instance),
+            ("method", self.method),
+            ("status", f"{self.status} ({self.termination.value.replace('_', ' ')})"),
+        ]
+        if self.message:
+            rows.append(("message", self.message))
+        verified = "verified" if self.verified else "no verified schedule"
+        rows.append(("UAVs (verified fleet)", f"{self.uavs if self.uavs is not None else '-'}   ({verified})"))
+        if self.additional_uavs is not None:
+            rows.append(("additional UAVs (beyond N)", self.additional_uavs))
+        source = f" ({self.bound_source})" if self.bound_source is not None else ""
+        rows.append(("proven lower bound", f"{self.bound if self.bound is not None else '-'}{source}"))
+        gap = self.gap
+        rows.append(("gap (UAVs - bound) / UAVs", "-" if gap is None else f"{100 * gap:.1f} %"))
+        if self.certified:
+            rows.append(("certified optimal", "yes: the verified fleet equals the proven bound"))
+        rows += _stats_rows(self.stats, self.subareas)
+        rows.append(("time", f"{self.time_s:.3f} s"))
+        width = max(len(k) for k, _ in rows)
+        lines = [f"{k:<{width}}  {v}" for k, v in rows]
+        if isinstance(self.stats, CycleStats) and self.stats.cycles:
+            lines += ["", _cycle_table(self.stats)]
+        if self.report is not None and not self.report.ok:
+            lines += ["", "verifier violations:"] + [f"  {v}" for v in self.report.violations[:20]]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+
+def _stats_rows(stats: Stats | None, subareas: int) -> list[tuple[str, Any]]:
+    if isinstance(stats, CycleStats):
+        rows: list[tuple[str, Any]] = []
+        if stats.paper_uavs is not None:
+            rows.append(("paper's count N + Σk", f"{stats.paper_uavs}   (Theorem 2, not a verified schedule)"))
+        if stats.optimal_among is not None:
+            rows.append(("optimal among", stats.optimal_among))
+        return rows + [("note", n) for n in stats.notes]
+    if isinstance(stats, SparesStats):
+        return [("longest direct sortie", f"{stats.max_dwell_slots} cover slots")]
+    if isinstance(stats, MilpStats):
+        rows = [("formulation", stats.formulation)]
+        if stats.resolution is not None:
+            rows.append(("energy resolution", stats.resolution))
+        if stats.variables is not None:
+            rows.append(("model size", f"{stats.variables} variables, {stats.constraints} constraints"))
+        if stats.warm_start_method is not None:
+            accepted = {True: "accepted by HiGHS", False: "not accepted by HiGHS", None: "not handed over"}
+            rows.append(
+                (
+                    "warm start",
+                    f"{stats.warm_start_method}, {stats.warm_start_uavs} UAVs ({accepted[stats.warm_start_accepted]})",
+                )
+            )
+        if stats.lp_bound is not None:
+            rows.append(("LP bound (rounded up)", stats.lp_bound))
+        phases = [
+            (name, value)
+            for name, value in (
+                ("network", stats.network_s),
+                ("build", stats.build_s),
+                ("hand-off", stats.handoff_s),
+                ("LP", stats.lp_s),
+                ("search", stats.search_s),
+            )
+            if value is not None
+        ]
+        if phases:
+            rows.append(("phase times", ", ".join(f"{n} {v:.2f} s" for n, v in phases)))
+        return rows + [("note", n) for n in stats.notes]
+    return []
+
+
+def _cycle_table(stats: CycleStats) -> str:
+    """Cycles with plain-word headers: k of Theorem 2 vs the spares its slotted
+    schedule needed, and how long each UAV covers each subarea."""
+    head = f"{'cycle':>5}  {'subareas':<28} {'spares (Theorem 2)':>18} {'spares (slotted)':>16} {'slots per visit':>15}"
+    lines = [head]
+    for i, c in enumerate(stats.cycles, 1):
+        subs = " ".join(str(j) for j in c.subareas)
+        if len(subs) > 28:
+            subs = subs[:25] + "..."
+        lines.append(f"{i:>5}  {subs:<28} {c.spares:>18} {c.slotted_spares:>16} {c.dwell_slots:>15}")
+    return "\n".join(lines)
+
+
+__all__ = [
+    "BoundSource",
+    "CycleInfo",
+    "CycleStats",
+    "MilpStats",
+    "Result",
+    "SparesStats",
+    "Stats",
+    "Status",
+    "Termination",
+]

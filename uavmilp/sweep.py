@@ -211,7 +211,9 @@ def make_instance(spec: dict[str, Any], seed: int) -> Any:
 def run_task(task: Task) -> dict[str, Any]:
     """One run; never raises (an error becomes a row with status ``error``)."""
     from .bounds import combinatorial_bound
-    from .methods import slotted, solve
+    from .discretize import as_slotted as slotted
+    from .milp.params import MilpParams
+    from .solving import solve
 
     start = time.perf_counter()
     row: dict[str, Any] = {c: "" for c in COLUMNS}
@@ -232,8 +234,8 @@ def run_task(task: Task) -> dict[str, Any]:
         if "file" in task.spec:  # the family is the name's leading words (grid-3x3-T36 -> grid)
             m = re.match(r"[a-z]+(?:-[a-z]+)*", slot.name)
             row["family"] = m.group(0) if m else "file"
-        opts = dict(task.milp) if task.method == "milp" else {}
-        r = solve(inst, task.method, **opts)
+        opts = {("time_limit_s" if k == "time_limit" else k): v for k, v in task.milp.items()}
+        r = solve(inst, task.method, MilpParams(**opts) if task.method == "milp" else None)
         cheap = combinatorial_bound(slot)
         known = [b for b in (r.bound, cheap) if b is not None]
         best = max(known) if known else None
@@ -245,8 +247,9 @@ def run_task(task: Task) -> dict[str, Any]:
             verified=r.verified,
             message=r.message,
         )
-        if "paper_uavs" in r.extras:
-            row.update(paper_uavs=r.extras["paper_uavs"], paper_additional=r.extras["paper_uavs"] - slot.subareas)
+        paper_uavs = getattr(r.stats, "paper_uavs", None)
+        if paper_uavs is not None:
+            row.update(paper_uavs=paper_uavs, paper_additional=paper_uavs - slot.subareas)
         if r.uavs is not None and best is not None:
             row.update(
                 gap_abs=r.uavs - best,

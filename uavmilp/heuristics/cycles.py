@@ -1,8 +1,10 @@
 """Theorem 2, the straightforward method (SM) and CLE (paper Algorithm 1).
 
-Both are stated in SPEC §5 in continuous time on a physical instance and, with
-T_hop = 1 slot, in slots on a slotted one. The core below is written once over
-four callables, so the two settings share every line of the algorithm.
+Both are stated in continuous time on a physical instance and, with
+T_hop = 1 slot, in slots on a slotted one (docs/heuristics.md). The core below
+is written once over four callables, so the two settings share every line of
+the algorithm. Their cycles then become an explicit slotted schedule
+(:mod:`uavmilp.heuristics.builder`).
 """
 
 from __future__ import annotations
@@ -14,9 +16,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
+from ..discretize import as_slotted
 from ..instance import SlottedInstance
 from ..physical import PhysicalInstance
+from ..result import CycleInfo, CycleStats
+from ..schedule import Schedule
+from .base import AnyInstance, HeuristicFailed, HeuristicRun
+from .builder import BuiltSchedule, build_cycles
+from .periodic import periodize
 
 _EPS = 1e-9
 
@@ -124,12 +131,10 @@ def _coverage_time(s: _Setting, path: list[int]) -> float:
     return (s.battery - e) / float(max(s.hover[j] for j in path))
 
 
-def _infeasible(s: _Setting, j: int) -> InputError:
-    return InputError(
-        "battery",
-        s.battery,
-        f"subarea {j} cannot be covered at all: the flight 0->{j}->0 alone needs "
-        f"{s.travel(0, j) + s.travel(j, 0):.6g} of the battery",
+def _infeasible(s: _Setting, j: int) -> HeuristicFailed:
+    return HeuristicFailed(
+        f"subarea {j} gets no coverage time on its own cycle: the flight 0->{j}->0 alone needs "
+        f"{s.travel(0, j) + s.travel(j, 0):.6g} of the battery {s.battery:.6g}"
     )
 
 
@@ -177,11 +182,56 @@ def cle(s: _Setting) -> CycleSolution:
     return CycleSolution("cle", tuple(cycles))
 
 
-def run(method: str, instance: SlottedInstance | PhysicalInstance) -> CycleSolution:
-    """Run ``sm`` or ``cle`` on a physical (continuous) or slotted instance."""
+def find_cycles(method: str, instance: AnyInstance) -> CycleSolution:
+    """The cycles of ``sm`` or ``cle``: continuous time on a physical instance,
+    slots on a slotted one."""
     setting = physical_setting(instance) if isinstance(instance, PhysicalInstance) else slotted_setting(instance)
-    if method == "sm":
-        return sm(setting)
-    if method == "cle":
-        return cle(setting)
-    raise InputError("method", method, 'must be "sm" or "cle"')
+    return sm(setting) if method == "sm" else cle(setting)
+
+
+def _cycle_run(method: str, instance: AnyInstance) -> HeuristicRun:
+    """Cycles, then their verified slotted hand-off schedule."""
+    solution = find_cycles(method, instance)
+    slot_inst = as_slotted(instance)
+    paths = [c.subareas for c in solution.cycles]
+    built: BuiltSchedule
+    if slot_inst.mode == "periodic":
+        runs: list[BuiltSchedule] = []
+
+        def long_run(long: SlottedInstance) -> Schedule:
+            runs.append(build_cycles(long, paths, period=slot_inst.horizon))
+            return runs[-1].schedule
+
+        schedule = periodize(slot_inst, long_run)
+        built = runs[-1]
+    else:
+        built = build_cycles(slot_inst, paths)
+        schedule = built.schedule
+    cycles = tuple(
+        CycleInfo(c.subareas, c.spares, b.spares, b.dwell_slots, round(c.coverage_per_subarea, 6))
+        for c, b in zip(solution.cycles, built.cycles)
+    )
+    setting = "continuous" if isinstance(instance, PhysicalInstance) else "slotted"
+    return HeuristicRun(slot_inst, schedule, CycleStats(cycles, solution.paper_uavs, setting, notes=built.notes))
+
+
+class SM:
+    """The paper's straightforward method: every subarea its own cycle."""
+
+    name = "sm"
+    summary = "the paper's straightforward method: every subarea its own cycle with its own spare"
+    warm_start_max_subareas: int | None = None
+
+    def run(self, instance: AnyInstance) -> HeuristicRun:
+        return _cycle_run("sm", instance)
+
+
+class CLE:
+    """The paper's cycles with limited energy (Algorithm 1)."""
+
+    name = "cle"
+    summary = "the paper's cycles with limited energy (Algorithm 1): nearest-neighbour cycles, one spare each"
+    warm_start_max_subareas: int | None = None
+
+    def run(self, instance: AnyInstance) -> HeuristicRun:
+        return _cycle_run("cle", instance)

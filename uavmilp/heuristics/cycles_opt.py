@@ -5,7 +5,9 @@ by Held-Karp) or, for larger N, the subsets of size <= 4 among each subarea's
 nearest neighbours (cheapest order by enumeration), plus CLE's own cycles and
 every single subarea. A cycle's cost is the number of UAVs its slotted
 hand-off schedule uses (builder.cycle_rows) at the largest dwell its energy
-allows. A set-partitioning MILP in HiGHS picks the cheapest partition.
+allows. A set-partitioning integer program (scipy's ``milp``, which runs
+HiGHS) picks the cheapest partition; this side needs nothing of the MILP
+package.
 
 Costs are checked lazily: the chosen cycles are built and verified; a cycle
 whose dwell the builder had to lower gets its true (higher) cost and the
@@ -20,12 +22,19 @@ from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import Bounds, LinearConstraint, milp
 
-from ..builder import BuiltSchedule, build_cycles, cycle_rows, dividing_dwell, max_dwell
-from ..errors import InputError
+from ..discretize import as_slotted
+from ..energy import fits
 from ..instance import SlottedInstance
-from ..milp.partition import solve_partition
+from ..result import CycleInfo, CycleStats
+from ..schedule import Schedule
+from ..verify import verify
 from . import cycles as cyc
+from .base import AnyInstance, HeuristicFailed, HeuristicRun
+from .builder import BuiltSchedule, build_cycles, cycle_rows, dividing_dwell, max_dwell
+from .periodic import periodize
 
 EXHAUSTIVE_MAX_N = 16
 
@@ -76,7 +85,7 @@ def cheapest_orders(instance: SlottedInstance) -> dict[frozenset[int], tuple[int
     masks = np.arange(full)
     for j in range(n):
         cover_sum += np.where(masks & bits[j], instance.cover[j + 1], 0.0)
-    feasible = np.nonzero(instance.battery - travel >= cover_sum - 1e-9)[0]
+    feasible = np.nonzero(np.asarray(fits(instance.battery - travel - cover_sum, instance.battery)))[0]
     out: dict[frozenset[int], tuple[int, ...]] = {}
     for mask in feasible.tolist():
         if mask == 0:
@@ -150,7 +159,7 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
         columns.append(path)
         costs.append(cost)
     try:  # CLE's own cycles compete too, at their verified cost
-        cle = cyc.run("cle", instance)
+        cle = cyc.find_cycles("cle", instance)
         if period is None:
             cle_built = build_cycles(instance, [c.subareas for c in cle.cycles])
             for b in cle_built.cycles:
@@ -162,15 +171,12 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
                 if d >= 1:
                     columns.append(c.subareas)
                     costs.append(float(rows_for(len(c.subareas), d)))
-    except InputError:
+    except HeuristicFailed:
         pass
     rounds = 0
     while True:
         rounds += 1
-        try:
-            chosen = solve_partition(n, columns, costs)
-        except RuntimeError:
-            raise InputError("battery", instance.battery, "no partition into feasible cycles exists") from None
+        chosen = solve_partition(n, columns, costs)
         if period is not None:
             predicted = int(sum(costs[c] for c in chosen))
             out = _periodic_result(instance, [columns[c] for c in chosen], predicted, len(columns), exhaustive, rounds)
@@ -201,13 +207,10 @@ def _periodic_result(
     exhaustive: bool,
     rounds: int,
 ) -> CyclesOptResult:
-    from ..periodic import periodize
-    from ..verify import verify
-
     period = instance.horizon
     runs: list[BuiltSchedule] = []
 
-    def long_run(long: SlottedInstance):
+    def long_run(long: SlottedInstance) -> Schedule:
         runs.append(build_cycles(long, paths, period=period))
         return runs[-1].schedule
 
@@ -221,3 +224,41 @@ def _periodic_result(
         )
     built = BuiltSchedule(schedule, report, runs[-1].cycles, notes, runs[-1].split)
     return CyclesOptResult(built, candidates, exhaustive, rounds)
+
+
+def solve_partition(items: int, columns: list[tuple[int, ...]], costs: list[float]) -> list[int]:
+    """Indices of the columns (subsets of 1..items) that cover every item
+    exactly once at least total cost; raises HeuristicFailed if none does."""
+    if not columns:
+        raise HeuristicFailed("no cycle can be flown while covering each of its subareas one slot")
+    index = np.array([j - 1 for col in columns for j in col], dtype=np.int64)
+    owner = np.repeat(np.arange(len(columns)), [len(col) for col in columns])
+    a = sp.csr_array((np.ones(len(index)), (index, owner)), shape=(items, len(columns)))
+    finite = np.isfinite(costs)
+    out = milp(
+        np.where(finite, costs, 0.0),
+        constraints=LinearConstraint(a, 1.0, 1.0),
+        integrality=np.ones(len(columns)),
+        bounds=Bounds(0.0, np.where(finite, 1.0, 0.0)),
+    )
+    if out.status != 0 or out.x is None:
+        raise HeuristicFailed(f"no partition into cycles that can be flown exists ({out.message})")
+    return [c for c in range(len(columns)) if out.x[c] > 0.5]
+
+
+class CyclesOpt:
+    """The optimal partition into the paper's hand-off cycles."""
+
+    name = "cycles-opt"
+    summary = "the cheapest partition of the subareas into the paper's hand-off cycles (set partitioning)"
+    warm_start_max_subareas: int | None = 12
+
+    def run(self, instance: AnyInstance) -> HeuristicRun:
+        inst = as_slotted(instance)
+        out = run(inst)
+        cycles = tuple(CycleInfo(b.subareas, b.spares, b.spares, b.dwell_slots) for b in out.built.cycles)
+        among = "all cycle partitions" if out.exhaustive else "the generated candidate cycles"
+        if inst.mode == "periodic":
+            among += " (rotations whose dwell divides the period)"
+        stats = CycleStats(cycles, None, "slotted", out.candidates, among, out.built.notes)
+        return HeuristicRun(inst, out.built.schedule, stats)

@@ -22,9 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
+from ..discretize import as_slotted
+from ..energy import slots_safe
 from ..instance import SlottedInstance
+from ..result import SparesStats
 from ..schedule import CHARGE, COVER, MOVE, Schedule
+from .base import AnyInstance, HeuristicFailed, HeuristicRun
+from .periodic import periodize
 
 
 @dataclass(frozen=True)
@@ -39,15 +43,19 @@ class SparesPlan:
 
 
 def direct_dwell(instance: SlottedInstance) -> np.ndarray:
-    d = np.array([instance.direct_cover_slots(j) for j in range(1, instance.subareas + 1)], dtype=np.int64)
+    """D_j of every subarea (index j-1): the cover slots a direct sortie
+    0 -> j -> 0 surely holds, capped at the horizon (no sortie needs more)."""
+    e, mv, c = instance.battery, instance.move, instance.cover
+    d = np.array(
+        [min(instance.horizon, slots_safe(e - mv[0, j] - mv[j, 0], c[j], e)) for j in range(1, instance.subareas + 1)],
+        dtype=np.int64,
+    )
     bad = np.nonzero(d < 1)[0]
     if bad.size:
         j = int(bad[0]) + 1
-        raise InputError(
-            "battery",
-            instance.battery,
+        raise HeuristicFailed(
             f"subarea {j} cannot be relieved directly: 0->{j}->0 plus one cover slot needs "
-            f"{instance.move[0, j] + instance.move[j, 0] + instance.cover[j]:.6g}",
+            f"{mv[0, j] + mv[j, 0] + c[j]:.6g} of the battery {e:.6g}"
         )
     return d
 
@@ -176,10 +184,25 @@ def build(instance: SlottedInstance, p: SparesPlan) -> Schedule:
 
 def build_periodic(instance: SlottedInstance) -> tuple[SparesPlan, Schedule]:
     """A periodic schedule: the P-periodic plan run long, one period cut out."""
-    from ..periodic import periodize
-
     p = plan(instance)
     return p, periodize(instance, lambda long: build(long, p))
+
+
+class Spares:
+    """Shared spares: direct relief out of one pool of spare UAVs."""
+
+    name = "spares"
+    summary = "shared spares: every subarea relieved directly from the station out of one staggered pool"
+    warm_start_max_subareas: int | None = None
+
+    def run(self, instance: AnyInstance) -> HeuristicRun:
+        inst = as_slotted(instance)
+        if inst.mode == "periodic":
+            p, schedule = build_periodic(inst)
+        else:
+            p = plan(inst)
+            schedule = build(inst, p)
+        return HeuristicRun(inst, schedule, SparesStats(inst.subareas + p.peak, max(p.dwell[1:])))
 
 
 def uniform_fleet(subareas: int, dwell: int, charge_slots: int) -> int:

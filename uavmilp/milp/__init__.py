@@ -1,1 +1,17 @@
-"""MILP formulations. Only this package and :mod:`uavmilp.solver` import Pyomo."""
+"""The exact side: MILP formulations solved by HiGHS.
+
+``FORMULATIONS`` is the registry. A new formulation is one module
+implementing :class:`~uavmilp.milp.formulation.Formulation` plus one entry
+below; ``--formulation`` and sweep configs read the registry.
+"""
+
+from __future__ import annotations
+
+from .aggregated import Aggregated
+from .formulation import Formulation
+from .paper import Paper
+from .params import MilpParams
+
+FORMULATIONS: dict[str, Formulation] = {f.name: f for f in (Aggregated(), Paper())}
+
+__all__ = ["FORMULATIONS", "Formulation", "MilpParams"]

@@ -1,120 +1,232 @@
 """The aggregated, symmetry-free formulation: an integer flow of identical UAVs
-over the time-expanded state network (:mod:`uavmilp.network`).
+over the time-expanded state network (:mod:`uavmilp.milp.network`).
 
 There is no UAV index, so no symmetry between UAVs. Horizon mode: the fleet F
 is the flow out of the start node (0, E, 0) at slot 0, and every node in
 between conserves flow. Periodic mode: slot P-1 wraps to slot 0, every node
 conserves flow, and F is the flow across the cut at slot 0.
+
+The model's matrix is a network incidence matrix plus coverage rows, so it is
+built vectorised (:func:`matrix_from_network`) straight into HiGHS. The same
+model as a Pyomo ``ConcreteModel`` (:func:`build_aggregated_model`) is kept
+for inspection and export; a test checks that both give the same matrix.
 """
 
 from __future__ import annotations
 
+import math
+import time
 from typing import Any
 
 import numpy as np
 import pyomo.environ as pyo
+import scipy.sparse as sp
 
-from ..network import Network, _Energy
-from ..schedule import COVER, Schedule
+from ..instance import SlottedInstance
+from ..progress import Clock, Progress
+from ..schedule import COVER
+from .formulation import BuildSpec, BuiltModel, ModelTooLarge, NoCoverArc
+from .highs import MatrixModel
+from .network import Network, NetworkTooLarge, build_network, decompose, schedule_flow
+from .params import MilpParams
+
+BYTES_PER_ARC = 400  # enumeration lists, arrays, the sparse matrix and HiGHS's copy (benchmarks/formulations.py)
 
 
-class NoCoverArc(Exception):
-    """No reachable UAV state can cover subarea j in slot t: the instance is infeasible."""
+def _cover_groups(net: Network) -> tuple[list[tuple[int, int]], np.ndarray, np.ndarray]:
+    """The required (subarea, slot) pairs, and for every cover arc its pair's
+    row index; raises NoCoverArc when a pair has no cover arc at all."""
+    inst = net.instance
+    required = range(inst.slots) if net.periodic else range(1, inst.horizon)
+    pairs = [(j, t) for j in range(1, inst.subareas + 1) for t in required]
+    row_of = {p: k for k, p in enumerate(pairs)}
+    arcs = np.nonzero(net.arc_kind == COVER)[0]
+    rows = np.array([row_of.get((int(net.arc_src[a]), int(net.arc_t[a])), -1) for a in arcs], dtype=np.int64)
+    keep = rows >= 0
+    seen = np.zeros(len(pairs), dtype=bool)
+    seen[rows[keep]] = True
+    if not seen.all():
+        j, t = pairs[int(np.argmin(seen))]
+        raise NoCoverArc(j, t)
+    return pairs, arcs[keep], rows[keep]
 
-    def __init__(self, j: int, t: int) -> None:
-        super().__init__(f"no UAV can cover subarea {j} in slot {t}")
-        self.j, self.t = j, t
+
+def _conserving_nodes(net: Network) -> np.ndarray:
+    """Nodes with a conservation row: all (periodic), else all but the source
+    and the sinks after slot T."""
+    keep = np.ones(net.nodes, dtype=bool)
+    if not net.periodic:
+        has_out = np.zeros(net.nodes, dtype=bool)
+        has_out[net.arc_tail] = True
+        keep &= has_out
+        keep[net.start] = False
+    return np.nonzero(keep)[0]
 
 
-def build_aggregated_model(
-    net: Network, fleet_bound: int | None = None, max_fleet: int | None = None
-) -> pyo.ConcreteModel:
+def _fleet_arcs(net: Network) -> np.ndarray:
+    """Arcs whose flow is the fleet: out of the start, or across the slot-0 cut."""
+    return np.nonzero(net.arc_t == 0 if net.periodic else net.arc_tail == net.start)[0]
+
+
+def matrix_from_network(net: Network, fleet_bound: int, max_fleet: int | None) -> MatrixModel:
+    """The aggregated MILP as sparse matrices, columns ``f[0..A-1], F``.
+
+    Rows, in order: flow conservation (in - out = 0), the fleet definition
+    (F - fleet arcs = 0), one coverage row per required (subarea, slot)
+    (= 1), and the cut F >= ``fleet_bound``.
+    """
+    n_arcs = net.arcs
+    nodes = _conserving_nodes(net)
+    row_of_node = np.full(net.nodes, -1, dtype=np.int64)
+    row_of_node[nodes] = np.arange(len(nodes))
+    arc_ids = np.arange(n_arcs)
+    into, out = row_of_node[net.arc_head], row_of_node[net.arc_tail]
+    fleet_row = len(nodes)
+    pairs, cover_arcs, cover_rows = _cover_groups(net)
+    first_cover = fleet_row + 1
+    cut_row = first_cover + len(pairs)
+    fleet = _fleet_arcs(net)
+    rows = np.concatenate(
+        [
+            into[into >= 0],
+            out[out >= 0],
+            [fleet_row],
+            np.full(len(fleet), fleet_row),
+            first_cover + cover_rows,
+            [cut_row],
+        ]
+    )
+    cols = np.concatenate([arc_ids[into >= 0], arc_ids[out >= 0], [n_arcs], fleet, cover_arcs, [n_arcs]])
+    vals = np.concatenate(
+        [
+            np.ones(int((into >= 0).sum())),
+            -np.ones(int((out >= 0).sum())),
+            [1.0],
+            -np.ones(len(fleet)),
+            np.ones(len(cover_arcs)),
+            [1.0],
+        ]
+    )
+    n_rows = cut_row + 1
+    a = sp.csc_array((vals, (rows, cols)), shape=(n_rows, n_arcs + 1))
+    a.sum_duplicates()  # a self-loop arc (idle in periodic mode) adds +1 and -1 to one row
+    a.eliminate_zeros()
+    row_lower = np.zeros(n_rows)
+    row_upper = np.zeros(n_rows)
+    row_lower[first_cover:cut_row] = row_upper[first_cover:cut_row] = 1.0
+    row_lower[cut_row], row_upper[cut_row] = float(fleet_bound), math.inf
+    ub = math.inf if max_fleet is None else float(max_fleet)
+    cost = np.zeros(n_arcs + 1)
+    cost[n_arcs] = 1.0
+    return MatrixModel(
+        cost=cost,
+        a=a,
+        col_lower=np.zeros(n_arcs + 1),
+        col_upper=np.full(n_arcs + 1, ub),
+        row_lower=row_lower,
+        row_upper=row_upper,
+        integral=np.ones(n_arcs + 1, dtype=np.int32),
+        fleet_cut_row=cut_row,
+    )
+
+
+def build_aggregated_model(net: Network, fleet_bound: int | None = None, max_fleet: int | None = None) -> Any:
+    """The same model as a Pyomo ``ConcreteModel`` (for inspection and export)."""
     inst = net.instance
     mdl = pyo.ConcreteModel(name=f"aggregated[{inst.name}]")
-    n_arcs, n_nodes = len(net.arc_t), len(net.node_t)
-    mdl.A = pyo.RangeSet(0, n_arcs - 1)
-    mdl.V = pyo.RangeSet(0, n_nodes - 1)
-    mdl.f = pyo.Var(mdl.A, domain=pyo.NonNegativeIntegers, bounds=(0, max_fleet))
-    mdl.F = pyo.Var(domain=pyo.NonNegativeIntegers, bounds=(0, max_fleet))
+    mdl.A = pyo.RangeSet(0, net.arcs - 1)
+    mdl.V = pyo.Set(initialize=_conserving_nodes(net).tolist())
+    mdl.f = pyo.Var(mdl.A, domain=pyo.NonNegativeIntegers, bounds=(0, max_fleet), doc="UAVs taking each arc")
+    mdl.F = pyo.Var(domain=pyo.NonNegativeIntegers, bounds=(0, max_fleet), doc="the fleet")
     mdl.fleet = pyo.Objective(expr=mdl.F, sense=pyo.minimize)
 
-    outs: list[list[int]] = [[] for _ in range(n_nodes)]
-    ins: list[list[int]] = [[] for _ in range(n_nodes)]
-    for a in range(n_arcs):
+    outs: list[list[int]] = [[] for _ in range(net.nodes)]
+    ins: list[list[int]] = [[] for _ in range(net.nodes)]
+    for a in range(net.arcs):
         outs[int(net.arc_tail[a])].append(a)
         ins[int(net.arc_head[a])].append(a)
 
+    @mdl.Constraint(mdl.V)
     def flow_is_conserved(mdl: Any, v: int) -> Any:
-        """A UAV that reaches a state leaves it by exactly one action (SPEC §3
-        rules 2, 5, 6 are built into which arcs exist)."""
-        if not net.periodic and (v == net.start or not outs[v]):
-            return pyo.Constraint.Skip  # the source, and the sinks after slot T
-        return sum(mdl.f[a] for a in ins[v]) == sum(mdl.f[a] for a in outs[v])
+        """A UAV that reaches a state leaves it by exactly one action (rules 2,
+        5, 6 of docs/formats.md are built into which arcs exist)."""
+        return sum(mdl.f[a] for a in ins[v]) - sum(mdl.f[a] for a in outs[v]) == 0
 
-    mdl.flow_is_conserved = pyo.Constraint(mdl.V, rule=flow_is_conserved)
+    @mdl.Constraint()
+    def fleet_is_the_flow_out_of_the_start(mdl: Any) -> Any:
+        """The fleet: flow out of the start (horizon) or across the slot-0 cut (periodic)."""
+        return mdl.F - sum(mdl.f[a] for a in _fleet_arcs(net).tolist()) == 0
 
-    if net.periodic:
-        cut = [a for a in range(n_arcs) if net.arc_t[a] == 0]
-        mdl.fleet_is_flow_across_cut = pyo.Constraint(expr=mdl.F == sum(mdl.f[a] for a in cut))
-    else:
-        mdl.fleet_leaves_the_start = pyo.Constraint(expr=mdl.F == sum(mdl.f[a] for a in outs[net.start]))
-
+    pairs, cover_arcs, cover_rows = _cover_groups(net)
     covers: dict[tuple[int, int], list[int]] = {}
-    for arc in np.nonzero(net.arc_kind == COVER)[0].tolist():
-        covers.setdefault((int(net.arc_src[arc]), int(net.arc_t[arc])), []).append(arc)
-    required = range(inst.slots) if net.periodic else range(1, inst.horizon)
-    for j in range(1, inst.subareas + 1):
-        for t in required:
-            if (j, t) not in covers:
-                raise NoCoverArc(j, t)
-    mdl.JT = pyo.Set(dimen=2, initialize=[(j, t) for j in range(1, inst.subareas + 1) for t in required])
+    for a, r in zip(cover_arcs.tolist(), cover_rows.tolist()):
+        covers.setdefault(pairs[r], []).append(a)
+    mdl.JT = pyo.Set(dimen=2, initialize=pairs)
 
+    @mdl.Constraint(mdl.JT)
     def one_uav_covers_each_subarea(mdl: Any, j: int, t: int) -> Any:
         """Paper (4): exactly one unit of flow covers j in slot t."""
         return sum(mdl.f[a] for a in covers[j, t]) == 1
 
-    mdl.one_uav_covers_each_subarea = pyo.Constraint(mdl.JT, rule=one_uav_covers_each_subarea)
     if fleet_bound is not None:
-        mdl.fleet_at_least_bound = pyo.Constraint(expr=mdl.F >= fleet_bound)
+        mdl.fleet_at_least_bound = pyo.Constraint(expr=mdl.F >= fleet_bound, doc="a proven lower bound")
     return mdl
 
 
-def warm_start_values(net: Network, schedule: Schedule) -> dict[tuple[str, Any], float] | None:
-    """Arc flows of a verified schedule, or None if it leaves the network
-    (it can, with a coarse ``resolution``)."""
-    inst = net.instance
-    en = _Energy(inst, net.resolution)
-    lookup: dict[tuple[int, int, int, int], int] = {}
-    for a in range(len(net.arc_t)):
-        lookup[(int(net.arc_tail[a]), int(net.arc_kind[a]), int(net.arc_src[a]), int(net.arc_dst[a]))] = a
-    node_at: dict[tuple[int, tuple[int, float, int]], int] = {}
-    for node in range(len(net.node_t)):
-        node_at[(int(net.node_t[node]), net.states[int(net.node_state[node])])] = node
-    flow = np.zeros(len(net.arc_t))
-    rows = range(schedule.rows)
-    for m in rows:
-        moves = bool((schedule.kind[m] == 3).any())
-        if not net.periodic and not moves:
-            continue
-        v: int | None
-        if net.periodic:
-            s = schedule.initial[m]  # type: ignore[index]
-            owed = 0 if s.charge_done is None else inst.charge_slots - s.charge_done
-            v = node_at.get((0, (s.location, en.key(s.battery), owed)))
-        else:
-            v = net.start
-        for t in range(schedule.slots):
-            if v is None:
-                return None
-            arc = lookup.get((v, int(schedule.kind[m, t]), int(schedule.src[m, t]), int(schedule.dst[m, t])))
-            if arc is None:
-                return None
-            flow[arc] += 1
-            v = int(net.arc_head[arc])
-    values: dict[tuple[str, Any], float] = {("f", a): float(flow[a]) for a in range(len(flow))}
-    values[("F", None)] = float(schedule.rows if net.periodic else schedule.fleet)
-    return values
+class Aggregated:
+    """The symmetry-free flow over the state network (the default)."""
 
+    name = "aggregated"
+    summary = "integer flow of identical UAVs over the time-expanded state network (symmetry-free, default)"
 
-def flows_from_values(net: Network, values: dict[tuple[str, Any], float]) -> np.ndarray:
-    return np.array([values.get(("f", a), 0.0) for a in range(len(net.arc_t))])
+    def unsupported(self, instance: SlottedInstance, params: MilpParams) -> str | None:
+        return None
+
+    def network(
+        self, instance: SlottedInstance, spec: BuildSpec, progress: Progress, clock: Clock, max_arcs: int
+    ) -> Network:
+        def tick(text: str) -> None:
+            progress.maybe(text, every_s=Progress.heartbeat_s)
+            clock.check()
+
+        return build_network(instance, spec.kind, spec.resolution, max_arcs=max_arcs, tick=tick)  # type: ignore[arg-type]
+
+    def build(self, instance: SlottedInstance, spec: BuildSpec, progress: Progress, clock: Clock) -> BuiltModel:
+        memory_bytes = spec.memory_bytes
+        max_arcs = int(memory_bytes // BYTES_PER_ARC)
+        t0 = time.perf_counter()
+        try:
+            net = self.network(instance, spec, progress, clock, max_arcs)
+        except NetworkTooLarge as exc:
+            need = max(exc.arcs_so_far, max_arcs) * BYTES_PER_ARC / 1e9
+            raise ModelTooLarge(
+                f"the {spec.kind} state network needs more than {max_arcs} arcs, over {need:.1f} GB "
+                f"(limit {memory_bytes / 1e9:.1f} GB)"
+            ) from None
+        network_s = time.perf_counter() - t0
+        matrix = matrix_from_network(net, spec.fleet_bound, spec.max_fleet)
+
+        def start(schedule: Any) -> np.ndarray | None:
+            flow = schedule_flow(net, schedule)
+            if flow is None:
+                return None
+            x = np.append(flow, float(schedule.rows if net.periodic else schedule.fleet))
+            return x if matrix.is_feasible(x) else None
+
+        def decode(x: np.ndarray) -> Any:
+            return decompose(net, x[: net.arcs])
+
+        return BuiltModel(
+            matrix=matrix,
+            start=start,
+            decode=decode,
+            gives_bounds=spec.kind in ("exact", "relaxed"),
+            proves_infeasible=spec.kind == "exact",
+            network_states=len(net.states),
+            network_arcs=net.arcs,
+            network_s=round(network_s, 4),
+        )
+
+    def pyomo_model(self, instance: SlottedInstance, spec: BuildSpec) -> Any:
+        net = build_network(instance, spec.kind, spec.resolution)  # type: ignore[arg-type]
+        return build_aggregated_model(net, spec.fleet_bound, spec.max_fleet)

@@ -8,6 +8,9 @@ battery after slot t.
 
 Index sets are sparse: in slot 0 a UAV can only leave the station (rule 1),
 in slot T only fly home (rule 4), and covering happens in 1..T-1.
+
+Energies enter the model divided by E, so the battery rows are well scaled,
+and a battery may dip to -ε as the verifier allows (uavmilp.energy).
 """
 
 from __future__ import annotations
@@ -15,10 +18,16 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
+import numpy as np
 import pyomo.environ as pyo
 
+from ..energy import REL_TOL
 from ..instance import SlottedInstance
+from ..progress import Clock, Progress
 from ..schedule import CHARGE, COVER, IDLE, MOVE, Schedule, ScheduleBuilder
+from .compile import compile_model
+from .formulation import BuildSpec, BuiltModel
+from .params import MilpParams
 
 
 def _arcs(instance: SlottedInstance, t: int) -> Iterable[tuple[int, int]]:
@@ -41,8 +50,9 @@ def build_paper_model(
     cut ``fleet_at_least_bound``: HiGHS can then stop as soon as it meets it."""
     if instance.mode != "horizon":
         raise ValueError("the paper formulation is a horizon-mode model")
-    n, t_end, tc, e_full = instance.subareas, instance.horizon, instance.charge_slots, instance.battery
-    move, cover = instance.move, instance.cover
+    n, t_end, tc = instance.subareas, instance.horizon, instance.charge_slots
+    e_full = 1.0  # energies in units of the battery E
+    move, cover = instance.move / instance.battery, instance.cover / instance.battery
     mdl = pyo.ConcreteModel(name=f"paper[{instance.name}]")
     mdl.M = pyo.RangeSet(1, uavs)
     mdl.T = pyo.RangeSet(0, t_end)
@@ -59,7 +69,7 @@ def build_paper_model(
     mdl.z = pyo.Var(mdl.Z, domain=pyo.Binary)
     mdl.idle = pyo.Var(mdl.M, mdl.T, domain=pyo.Binary)
     mdl.charge = pyo.Var(mdl.C, domain=pyo.Binary)
-    mdl.b = pyo.Var(mdl.M, mdl.T, bounds=(0.0, e_full))
+    mdl.b = pyo.Var(mdl.M, mdl.T, bounds=(-REL_TOL, e_full), doc="battery after the slot, in units of E")
 
     out_of: dict[tuple[int, int, int], list[Any]] = {}
     into: dict[tuple[int, int, int], list[Any]] = {}
@@ -165,7 +175,7 @@ def build_paper_model(
         (with Tc = 0 the flight home must still fit in what is left)."""
         before = e_full if t == 0 else mdl.b[m, t - 1]
         used = energy_used(m, t)
-        return before - used >= 0
+        return before - used >= -REL_TOL
 
     mdl.battery_never_negative = pyo.Constraint(mdl.M, mdl.T, rule=battery_never_negative)
 
@@ -191,7 +201,8 @@ def warm_start_values(instance: SlottedInstance, schedule: Schedule, uavs: int) 
     used = [m for m in range(schedule.rows) if (schedule.kind[m] == MOVE).any()]
     if len(used) > uavs:
         raise ValueError(f"warm start has {len(used)} UAVs, the model {uavs}")
-    n, t_end, tc, e_full = instance.subareas, instance.horizon, instance.charge_slots, instance.battery
+    n, t_end, tc = instance.subareas, instance.horizon, instance.charge_slots
+    e_full = instance.battery
     vals: dict[tuple[str, Any], float] = {}
     for m in range(1, uavs + 1):
         row = used[m - 1] if m <= len(used) else None
@@ -221,7 +232,7 @@ def warm_start_values(instance: SlottedInstance, schedule: Schedule, uavs: int) 
                 arrived_at = t - tc
                 if arrived_at >= 0 and schedule.kind[row, arrived_at] == MOVE and schedule.dst[row, arrived_at] == 0:
                     bat = e_full
-            vals[("b", (m, t))] = max(0.0, bat)
+            vals[("b", (m, t))] = bat / e_full
     return vals
 
 
@@ -245,3 +256,57 @@ def decode(instance: SlottedInstance, values: dict[tuple[str, Any], float], uavs
             r = rows.setdefault(m, builder.new_row())
             builder.charge(r, t, t + 1)
     return builder.build(instance.name).without_unused_rows()
+
+
+class Paper:
+    """The paper's per-UAV x/y/z model (horizon mode)."""
+
+    name = "paper"
+    summary = "the paper's per-UAV x/y/z model with its constraints (1)-(10), linearised (horizon mode)"
+
+    def unsupported(self, instance: SlottedInstance, params: MilpParams) -> str | None:
+        if instance.mode != "horizon":
+            return "the paper formulation solves horizon-mode instances only"
+        if params.resolution is not None:
+            return "--resolution applies to the aggregated formulation only"
+        return None
+
+    def uav_count(self, instance: SlottedInstance, spec: BuildSpec) -> int:
+        """The UAV index set's size: an upper bound on the optimal fleet
+        (a verified schedule's or max_uavs), else N (T-1) (docs/formulation.md)."""
+        if spec.max_fleet is not None:
+            return spec.max_fleet
+        return instance.subareas * (instance.horizon - 1)
+
+    def pyomo_model(self, instance: SlottedInstance, spec: BuildSpec) -> Any:
+        uavs = self.uav_count(instance, spec)
+        return build_paper_model(instance, uavs, symmetry=spec.symmetry, fleet_bound=spec.fleet_bound)
+
+    def build(self, instance: SlottedInstance, spec: BuildSpec, progress: Progress, clock: Clock) -> BuiltModel:
+        uavs = self.uav_count(instance, spec)
+        model = self.pyomo_model(instance, spec)
+        clock.check()
+        matrix, keys, _ = compile_model(model)
+        position = {k: i for i, k in enumerate(keys)}
+
+        def start(schedule: Schedule) -> np.ndarray | None:
+            if schedule.fleet > uavs:
+                return None
+            x = np.zeros(len(keys))
+            for key, value in warm_start_values(instance, schedule, uavs).items():
+                if key in position:
+                    x[position[key]] = value
+            return x if matrix.is_feasible(x) else None
+
+        def decode_x(x: np.ndarray) -> Schedule:
+            return decode(instance, dict(zip(keys, x.tolist())), uavs)
+
+        return BuiltModel(
+            matrix=matrix,
+            start=start,
+            decode=decode_x,
+            gives_bounds=True,
+            proves_infeasible=True,
+            # the battery rows are in units of E: keep HiGHS's slack below the verifier's ε
+            highs_options=(("mip_feasibility_tolerance", REL_TOL / 10), ("primal_feasibility_tolerance", REL_TOL / 10)),
+        )

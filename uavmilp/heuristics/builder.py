@@ -1,4 +1,4 @@
-"""From cycles to an explicit slotted schedule (SPEC §6).
+"""From cycles to an explicit slotted schedule.
 
 A cycle s_1..s_n with dwell D slots runs as the paper's hand-off chain: at
 slot 0 one UAV flies to each subarea; every D slots a UAV enters s_1 and each
@@ -19,16 +19,16 @@ from __future__ import annotations
 
 import heapq
 import itertools
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .instance import SlottedInstance
-from .schedule import CHARGE, COVER, MOVE, Schedule
-from .verify import Report, verify
+from ..energy import slots_safe
+from ..instance import SlottedInstance
+from ..schedule import CHARGE, COVER, MOVE, Schedule
+from ..verify import Report, verify
+from .base import HeuristicFailed
 
 
 @dataclass(frozen=True)
@@ -61,10 +61,8 @@ def max_dwell(instance: SlottedInstance, path: Sequence[int]) -> int:
     mv = instance.move
     stops = [0, *path, 0]
     travel = sum(float(mv[a, b]) for a, b in itertools.pairwise(stops))
-    spare = instance.battery - travel
-    if spare < 0:
-        return 0
-    return math.floor(spare / float(sum(instance.cover[j] for j in path)) + 1e-9)
+    per_round = float(sum(instance.cover[j] for j in path))
+    return max(0, slots_safe(instance.battery - travel, per_round, instance.battery))
 
 
 def cycle_rows(instance: SlottedInstance, path: Sequence[int], dwell: int) -> tuple[np.ndarray, ...]:
@@ -124,10 +122,10 @@ def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]], peri
     With ``period`` every dwell divides it, so the rotation repeats every
     ``period`` slots (for periodic schedules, see uavmilp.periodic)."""
     if instance.mode != "horizon":
-        raise InputError("mode", instance.mode, "cycle schedules are built in horizon mode")
+        raise ValueError("cycle schedules are built in horizon mode")
     seen = sorted(j for p in paths for j in p)
     if seen != list(range(1, instance.subareas + 1)):
-        raise InputError("cycles", [list(p) for p in paths], "must partition the subareas 1..N")
+        raise ValueError(f"cycles {[list(p) for p in paths]} must partition the subareas 1..N")
     notes: list[str] = []
     work = [tuple(p) for p in paths]
     origin = list(range(len(work)))  # the input cycle each working cycle comes from
@@ -142,9 +140,7 @@ def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]], peri
         p = work[c]
         if len(p) == 1:
             j = p[0]
-            raise InputError(
-                "battery", instance.battery, f"subarea {j} cannot be covered in slots: {why} even flying 0->{j}->0"
-            )
+            raise HeuristicFailed(f"subarea {j} cannot be covered in slots: {why} even flying 0->{j}->0")
         notes.append(f"cycle {list(p)}: {why}, so its subareas run alone")
         split.add(origin[c])
         work[c : c + 1] = [(j,) for j in p]

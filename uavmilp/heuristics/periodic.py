@@ -1,4 +1,4 @@
-"""Periodic schedules from P-periodic horizon patterns (SPEC §3, periodic mode).
+"""Periodic schedules from P-periodic horizon patterns (periodic mode, docs/formats.md).
 
 A heuristic that repeats every P slots once it has warmed up (its departures
 are P-periodic) is run on a long horizon-mode instance; one period k after the
@@ -12,10 +12,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from .errors import InputError
-from .instance import SlottedInstance
-from .schedule import MOVE, Schedule, UavState
-from .verify import boundary_states
+from ..instance import SlottedInstance
+from ..schedule import MOVE, Schedule, UavState
+from ..verify import boundary_states
+from .base import HeuristicFailed
 
 
 def periodize(
@@ -26,7 +26,7 @@ def periodize(
 ) -> Schedule:
     """Cut a periodic schedule out of a long horizon run of a P-periodic pattern."""
     if instance.mode != "periodic":
-        raise InputError("mode", instance.mode, "periodize needs a periodic instance")
+        raise ValueError("periodize needs a periodic instance")
     p = instance.horizon
     long = instance.with_changes(mode="horizon", horizon=(max_periods + 2) * p + 1)
     sched = horizon_schedule(long)
@@ -83,4 +83,4 @@ def periodize(
             tuple(initial),
             tuple(index[successor[m]] for m in order),
         )
-    raise RuntimeError(f"the pattern did not become {p}-periodic within {max_periods} periods")
+    raise HeuristicFailed(f"the pattern did not become {p}-periodic within {max_periods} periods")

@@ -1,10 +1,14 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
 
 from uavmilp import InputError, discretize, read_instance, solve, uniform_instance, verify
-from uavmilp.builder import build_cycles, max_dwell
+from uavmilp.bounds import combinatorial_bound
 from uavmilp.heuristics import cycles as cyc
+from uavmilp.heuristics.builder import build_cycles, max_dwell
+
+from ..strategies import physical_instances, slotted_instances
 
 
 def test_theorem2_least_k():
@@ -31,7 +35,7 @@ def test_cle_on_paper_instance(paper_path):
 
 def test_sm_on_paper_instance(paper_path):
     r = solve(read_instance(paper_path), "sm")
-    assert r.extras["paper_uavs"] == 32
+    assert r.stats.paper_uavs == 32
     assert r.verified and r.uavs == 32
 
 
@@ -46,13 +50,13 @@ def test_builder_fleet_is_theorem2_in_slots():
 
 def test_builder_rejects_non_partition():
     inst = uniform_instance(3, 10, 30)
-    with pytest.raises(InputError, match="cycles"):
+    with pytest.raises(ValueError, match="cycles"):
         build_cycles(inst, [[1, 2]])
 
 
 def test_slotted_cle_nearest_by_move_energy(data_dir):
     inst = read_instance(data_dir / "good-matrix-2.json")
-    sol = cyc.run("cle", inst)
+    sol = cyc.find_cycles("cle", inst)
     assert next(j for c in sol.cycles for j in c.subareas) == 1  # cheapest from the station
     r = solve(inst, "cle")
     assert r.verified
@@ -60,8 +64,19 @@ def test_slotted_cle_nearest_by_move_energy(data_dir):
 
 def test_infeasible_subarea_is_named():
     inst = uniform_instance(2, 10, 2, 1, 1, 0)
-    with pytest.raises(InputError, match="subarea 1 cannot be covered"):
-        solve(inst, "cle")
+    r = solve(inst, "cle")
+    assert r.status == "infeasible" and r.uavs is None and "subarea 1 cannot be covered" in r.message
+
+
+def test_cycle_that_cle_cannot_fly_is_no_solution_not_infeasible():
+    # 0 -> 1 -> 0 costs 3 + 3 but 0 -> 2 -> 1 -> 2 -> 0 costs 1 + 1 + 1 + 1: with E = 5 subarea 1 can be covered,
+    # yet CLE's direct check gives it no coverage time. That proves nothing: no_solution, not infeasible.
+    from uavmilp import SlottedInstance
+
+    move = [[0, 3, 1], [3, 0, 1], [1, 1, 0]]
+    inst = SlottedInstance(2, 8, 5.0, (0.0, 1.0, 1.0), move, 0, name="detour")
+    r = solve(inst, "sm")
+    assert r.status == "no_solution" and r.uavs is None and "subarea 1" in r.message
 
 
 def test_lower_dwell_when_first_wave_runs_out():
@@ -84,3 +99,30 @@ def test_cycle_that_cannot_run_in_slots_is_split():
     assert built.report.ok and built.split == (0,)
     assert [c.subareas for c in built.cycles] == [(4,), (3,), (2,), (1,)]
     assert any("run alone" in note for note in built.notes)
+
+
+def _check(instance, slotted):
+    for method in ("sm", "cle"):
+        r = solve(instance, method)
+        assume(r.schedule is not None)  # a subarea its cycles cannot cover: infeasible or no_solution, said so
+        rep = verify(slotted, r.schedule)
+        assert rep.ok, rep.violations[:3]
+        assert r.verified and r.uavs == rep.fleet
+        bound = combinatorial_bound(slotted)
+        assert bound is None or bound <= r.uavs
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(slotted_instances())
+def test_slotted_heuristic_schedules_verify(inst):
+    _check(inst, inst)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(physical_instances())
+def test_physical_heuristic_schedules_verify(phys):
+    try:
+        slotted = discretize(phys)
+    except InputError:
+        assume(False)
+    _check(phys, slotted)

@@ -3,23 +3,21 @@ from __future__ import annotations
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from uavmilp import InputError, read_instance, solve, uniform_instance, verify
+from uavmilp import read_instance, solve, uniform_instance, verify
 from uavmilp.heuristics import spares
 
-from .exhaustive import min_fleet
-from .test_properties import slotted_instances
+from ..exhaustive import min_fleet
+from ..strategies import slotted_instances
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(slotted_instances(max_n=6))
 def test_spares_schedules_verify(inst):
-    try:
-        r = solve(inst, "spares")
-    except InputError:
-        assume(False)
+    r = solve(inst, "spares")
+    assume(r.schedule is not None)
     rep = verify(inst, r.schedule)
     assert rep.ok and r.verified and r.uavs == rep.fleet
-    assert r.uavs == r.extras["predicted_uavs"]
+    assert r.uavs == r.stats.predicted_uavs
     assert r.bound is None or r.bound <= r.uavs
 
 
@@ -57,5 +55,14 @@ def test_spares_on_paper_instance_is_certified(paper_path):
 
 
 def test_spares_names_an_unreachable_subarea():
-    with pytest.raises(InputError, match="subarea 1 cannot be relieved"):
-        solve(uniform_instance(1, 6, 2, 1, 1, 0), "spares")
+    r = solve(uniform_instance(1, 6, 2, 1, 1, 0), "spares")
+    assert r.status == "infeasible" and "subarea 1 cannot be covered" in r.message
+
+
+def test_spares_needs_direct_relief():
+    # Subarea 1 is reachable only through subarea 2 within the battery: spares cannot relieve it directly.
+    from uavmilp import SlottedInstance
+
+    move = [[0, 3, 1], [3, 0, 1], [1, 1, 0]]
+    r = solve(SlottedInstance(2, 8, 5.0, (0.0, 1.0, 1.0), move, 0, name="detour"), "spares")
+    assert r.status == "no_solution" and "cannot be relieved directly" in r.message

@@ -5,11 +5,11 @@ import itertools
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from uavmilp import InputError, SlottedInstance, solve, uniform_instance, verify
-from uavmilp.builder import build_cycles
+from uavmilp import SlottedInstance, solve, uniform_instance, verify
+from uavmilp.heuristics import HeuristicFailed
+from uavmilp.heuristics.builder import build_cycles
 
-from .strategies import tiny_instances
-from .test_properties import slotted_instances
+from ..strategies import slotted_instances, tiny_instances
 
 
 def set_partitions(items):
@@ -36,7 +36,7 @@ def brute_force(inst):
                 others = [[j] for j in range(1, inst.subareas + 1) if j not in block]
                 try:
                     built = build_cycles(inst, [list(order), *others])
-                except (InputError, RuntimeError):
+                except HeuristicFailed:
                     continue
                 rows = built.cycles[0].rows
                 best = rows if best is None else min(best, rows)
@@ -75,16 +75,14 @@ def test_equals_brute_force_and_beats_cle(inst):
     assert r.verified and verify(inst, r.schedule).ok
     assert r.uavs == brute_force(inst)
     assert r.uavs <= solve(inst, "cle").uavs
-    assert r.extras["optimal_among"] == "all cycle partitions"
+    assert r.stats.optimal_among == "all cycle partitions"
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(slotted_instances(max_n=5))
 def test_never_worse_than_cle(inst):
-    try:
-        cle = solve(inst, "cle")
-    except InputError:
-        assume(False)
+    cle = solve(inst, "cle")
+    assume(cle.verified)
     r = solve(inst, "cycles-opt")
     assert r.verified and r.uavs <= cle.uavs
 
@@ -92,10 +90,8 @@ def test_never_worse_than_cle(inst):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(tiny_instances(max_n=4, horizon=(4, 24), battery=(6, 16), modes=("periodic",)))
 def test_periodic_schedules_verify(inst):
-    try:
-        cle = solve(inst, "cle")
-        r = solve(inst, "cycles-opt")
-    except InputError:
-        assume(False)
+    cle = solve(inst, "cle")
+    assume(cle.verified)
+    r = solve(inst, "cycles-opt")
     assert r.verified and verify(inst, r.schedule).ok
     assert r.uavs <= cle.uavs

@@ -1,0 +1,202 @@
+"""Both MILP formulations against an independent exhaustive search, closed
+forms and the heuristics; statuses, limits and failures of the solve steps."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+from uavmilp import MilpParams, SlottedInstance, read_instance, solve, solve_milp, uniform_instance, verify
+from uavmilp.milp import paper
+
+from ..exhaustive import closed_form_single_subarea, min_fleet
+from ..strategies import tiny_instances
+
+NON_UNIFORM = SlottedInstance(
+    subareas=2,
+    horizon=8,
+    battery=6.0,
+    cover_energy=(0.0, 1.0, 1.5),
+    move_energy=((0.0, 1.0, 2.0), (1.0, 0.0, 0.5), (2.0, 0.5, 0.0)),
+    charge_slots=1,
+    name="non-uniform-2",
+)
+
+TINY = [
+    uniform_instance(1, 8, 4, 1, 1, 0),
+    uniform_instance(1, 10, 5, 1, 1, 2),
+    uniform_instance(2, 6, 4, 1, 1, 0),
+    uniform_instance(2, 8, 5, 1, 1, 1),
+    uniform_instance(3, 6, 5, 1, 1, 1),
+    NON_UNIFORM,
+]
+
+
+def _check_against_heuristics(inst, r):
+    assert r.verified
+    assert verify(inst, r.schedule).ok
+    for method in ("cle", "sm"):
+        h = solve(inst, method)
+        assert r.uavs <= h.uavs
+
+
+FORMULATIONS = ("paper", "aggregated")
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize("inst", TINY, ids=lambda i: i.name)
+def test_milp_equals_exhaustive_search(inst, formulation):
+    # force: solve the model even where a heuristic already meets the bound
+    cle = solve(inst, "cle").schedule
+    r = solve_milp(inst, MilpParams(formulation=formulation, force=True), warm_start=cle)
+    assert r.status == "optimal"
+    assert r.uavs == min_fleet(inst, limit=7)
+    assert r.bound == r.uavs and r.gap == 0
+    assert r.stats.warm_start_accepted is True and r.stats.warm_start_method == "user"
+    _check_against_heuristics(inst, r)
+
+
+def test_shortcut_when_a_heuristic_meets_the_bound():
+    r = solve_milp(uniform_instance(4, 12, 10, 1, 1, 2))
+    assert r.status == "optimal" and r.uavs == 6 and r.certified
+    assert "without a MILP solve" in r.message and r.stats is None and r.termination == "bound_met"
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize(("horizon", "battery", "tc"), [(6, 4, 0), (9, 4, 1), (10, 6, 3), (3, 3, 0)])
+def test_single_subarea_closed_form(horizon, battery, tc, formulation):
+    inst = uniform_instance(1, horizon, battery, 1, 1, tc)
+    r = solve_milp(inst, MilpParams(formulation=formulation, force=True))
+    assert r.status == "optimal" and r.uavs == closed_form_single_subarea(inst)
+
+
+def test_horizon_within_one_battery_needs_n():
+    inst = uniform_instance(3, 5, 10, 1, 1, 2)  # L = 4 <= D = 8
+    r = solve_milp(inst)
+    assert r.status == "optimal" and r.uavs == 3
+
+
+def test_symmetry_breakers_and_warm_start_do_not_change_the_optimum():
+    inst = uniform_instance(2, 8, 5, 1, 1, 1)
+    base = solve_milp(inst, MilpParams(formulation="paper", force=True)).uavs
+    assert solve_milp(inst, MilpParams(formulation="paper", symmetry=False, force=True)).uavs == base
+    assert solve_milp(inst, MilpParams(formulation="paper", warm_start=False)).uavs == base
+
+
+def test_spent_time_with_incumbent_is_feasible_with_bound():
+    # A clock whose budget is already spent: no machine is fast enough to search,
+    # so the verified warm start (CLE: 8 UAVs; the optimum is 6) stands with the proven bound.
+    from uavmilp.progress import Clock
+
+    inst = uniform_instance(4, 12, 10, 1, 1, 2)
+    cle = solve(inst, "cle").schedule
+    r = solve_milp(inst, MilpParams(formulation="paper", time_limit_s=1e-9), warm_start=cle, clock=Clock(1e-9))
+    assert r.status == "feasible" and r.termination == "time_limit"
+    assert r.verified and r.uavs == 8 and r.bound == 6
+    assert r.gap == pytest.approx(0.25)
+
+
+def test_spent_time_without_incumbent_is_no_solution():
+    from uavmilp.progress import Clock
+
+    inst = uniform_instance(4, 12, 10, 1, 1, 2)
+    r = solve_milp(inst, MilpParams(formulation="paper", time_limit_s=1e-9, warm_start=False), clock=Clock(1e-9))
+    assert r.status == "no_solution" and r.uavs is None and not r.verified and r.bound == 6
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_infeasible_by_fleet_cap(formulation):
+    r = solve_milp(uniform_instance(1, 8, 4, 1, 1, 0).with_changes(max_uavs=1), MilpParams(formulation=formulation))
+    assert r.status == "infeasible" and r.uavs is None and "max_uavs" in r.message
+
+
+def test_infeasible_battery():
+    r = solve_milp(uniform_instance(2, 6, 2, 1, 1, 0))
+    assert r.status == "infeasible"
+
+
+def test_verifier_catches_a_broken_decoding(monkeypatch):
+    real = paper.decode
+
+    def drop_a_cover(instance, values, uavs):
+        values = dict(values)
+        key = next(k for k, v in values.items() if k[0] == "z" and v > 0.5)
+        values[key] = 0.0
+        return real(instance, values, uavs)
+
+    monkeypatch.setattr(paper, "decode", drop_a_cover)
+    r = solve_milp(uniform_instance(1, 6, 4, 1, 1, 0), MilpParams(formulation="paper", force=True))
+    assert r.status == "error" and "BUG" in r.message and "coverage" in r.message
+    assert not r.verified and r.uavs is None and not r.report.ok
+
+
+def test_solver_failure_keeps_the_verified_warm_start(monkeypatch):
+    from uavmilp.milp import highs
+
+    def boom(*a, **k):
+        raise RuntimeError("solver exploded")
+
+    monkeypatch.setattr(highs, "solve_mip", boom)
+    monkeypatch.setattr("uavmilp.milp.solve.solve_mip", boom)
+    inst = uniform_instance(2, 8, 5, 1, 1, 1)
+    r = solve_milp(inst, MilpParams(force=True))
+    assert r.status in ("feasible", "optimal") and r.verified and "exploded" in r.message
+    assert r.termination == "solver_error"
+    r = solve_milp(inst, MilpParams(force=True, warm_start=False))
+    assert r.status == "error" and r.uavs is None and "exploded" in r.message
+
+
+def test_small_instances_in_repo_solve_optimally():
+    from pathlib import Path
+
+    for path in sorted((Path(__file__).parent.parent.parent / "instances").glob("tiny-*.json")):
+        inst = read_instance(path)
+        r = solve_milp(inst, MilpParams(force=True))
+        assert r.status == "optimal", path
+        _check_against_heuristics(inst, r)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tiny_instances())
+def test_random_tiny_instances(inst):
+    exact = min_fleet(inst, limit=6)
+    r = solve_milp(inst, MilpParams(force=True))
+    if exact is None:
+        assert r.status in ("infeasible", "optimal")
+        if r.status == "optimal":
+            assert r.uavs > 6
+        return
+    assert r.status == "optimal" and r.uavs == exact
+    assert verify(inst, r.schedule).ok
+    for method in ("cle", "sm"):
+        h = solve(inst, method)
+        assert h.uavs is None or r.uavs <= h.uavs
+
+
+def test_warm_start_survives_the_lp_cut():
+    # The LP bound (16) tightens the cut above the combinatorial bound; HiGHS
+    # must still hold the warm start (17 UAVs) as its incumbent afterwards.
+    from pathlib import Path
+
+    inst = read_instance(Path(__file__).parent.parent.parent / "instances" / "bench" / "grid-3x3-P20.json")
+    r = solve_milp(inst, MilpParams(time_limit_s=8.0))
+    assert r.stats.lp_bound == 16 and r.verified and r.stats.warm_start_accepted
+    assert "no solution" not in r.message
+    assert r.uavs is not None and r.uavs <= 17
+
+
+def test_threads_one_proves_an_optimum_that_branches():
+    # Regression: the LP-bound run started HiGHS's scheduler before the threads option
+    # was set, and every later MILP with --threads failed. This instance needs branching.
+    inst = uniform_instance(2, 10, 5, 1, 1, 1)
+    r = solve_milp(inst, MilpParams(formulation="paper", threads=1, force=True))
+    assert r.status == "optimal" and r.uavs == 4 and r.stats.nodes > 0
+    r2 = solve_milp(inst, MilpParams(formulation="paper", threads=2, force=True))
+    assert r2.status == "optimal" and r2.uavs == 4
+
+
+def test_heuristics_refuse_milp_parameters():
+    from uavmilp import InputError
+
+    with pytest.raises(InputError, match="milp"):
+        solve(uniform_instance(1, 6, 4), "cle", MilpParams(time_limit_s=1))

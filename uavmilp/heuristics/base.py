@@ -1,0 +1,59 @@
+"""What a heuristic is: the :class:`Heuristic` protocol and what it returns.
+
+A heuristic turns an instance into a slotted schedule and its statistics. It
+does not verify, bound or judge its own schedule: :mod:`uavmilp.solve` does
+that for every method alike, so a heuristic needs no solver and knows nothing
+of the MILP side.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+from ..instance import SlottedInstance
+from ..physical import PhysicalInstance
+from ..result import CycleStats, SparesStats
+from ..schedule import Schedule
+
+AnyInstance = SlottedInstance | PhysicalInstance
+
+
+class HeuristicFailed(Exception):
+    """The heuristic cannot build a schedule for this instance (its own
+    restriction, such as direct relief only). It proves nothing about the
+    instance: the solve layer decides between ``infeasible`` and ``no_solution``."""
+
+
+@dataclass(frozen=True)
+class HeuristicRun:
+    """A heuristic's output: the slotted instance it scheduled, the schedule
+    and the method's statistics."""
+
+    instance: SlottedInstance
+    schedule: Schedule
+    stats: CycleStats | SparesStats
+
+
+@runtime_checkable
+class Heuristic(Protocol):
+    """A heuristic method.
+
+    Attributes
+    ----------
+    name
+        The method name on the command line (``--method NAME``).
+    summary
+        One line for ``--help``.
+    warm_start_max_subareas
+        Instances up to this many subareas use the method as a MILP warm
+        start candidate; None means always, 0 never.
+    """
+
+    name: str
+    summary: str
+    warm_start_max_subareas: int | None
+
+    def run(self, instance: AnyInstance) -> HeuristicRun:
+        """Schedule ``instance``; raise :class:`HeuristicFailed` if it cannot."""
+        ...

@@ -1,0 +1,126 @@
+"""What a formulation is: the :class:`Formulation` protocol and the model it builds.
+
+A formulation turns an instance into a :class:`BuiltModel`: the MILP in
+matrix form for HiGHS, a map from a verified schedule to a MIP start, a map
+from a solution back to a schedule, and what its bounds are worth. The solve
+steps in :mod:`uavmilp.milp.solve` are the same for every formulation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from ..instance import SlottedInstance
+from ..progress import Clock, Progress
+from ..schedule import Schedule
+from .highs import MatrixModel
+from .params import MilpParams
+
+
+class NoCoverArc(Exception):
+    """No UAV state can cover subarea j in slot t in this model."""
+
+    def __init__(self, j: int, t: int) -> None:
+        super().__init__(f"no UAV can cover subarea {j} in slot {t}")
+        self.j, self.t = j, t
+
+
+class ModelTooLarge(Exception):
+    """The model would not fit the memory budget (the message says what it needs)."""
+
+
+@dataclass(frozen=True)
+class BuildSpec:
+    """What the solve steps ask of a formulation.
+
+    Attributes
+    ----------
+    fleet_bound
+        A proven lower bound, stated as the cut ``F >= fleet_bound``.
+    max_fleet
+        An upper bound on the fleet (a verified schedule's, or ``max_uavs``):
+        the model need not hold more UAVs. None: no bound.
+    kind, resolution
+        The energy arithmetic: ``exact``, or ``conservative`` / ``relaxed`` at
+        a resolution (aggregated formulation only).
+    memory_bytes
+        The model may not need more memory than this (estimated).
+    symmetry
+        Add symmetry breakers where the formulation has any.
+    """
+
+    fleet_bound: int
+    max_fleet: int | None
+    kind: str = "exact"
+    resolution: float | None = None
+    memory_bytes: float = 4e9
+    symmetry: bool = True
+
+
+@dataclass(frozen=True)
+class BuiltModel:
+    """A model ready for HiGHS.
+
+    Attributes
+    ----------
+    matrix
+        The MILP in matrix form.
+    start
+        A verified schedule's MIP start, or None if it does not fit the model.
+    decode
+        A solution vector back to a schedule (which the verifier then checks).
+    gives_bounds
+        Its LP, dual and optimal values are lower bounds for the real instance
+        (exact and relaxed models, not conservative ones).
+    proves_infeasible
+        Its infeasibility proves that the real instance has no schedule within
+        ``max_fleet`` (exact models only).
+    network_states, network_arcs
+        Size facts for the statistics.
+    highs_options
+        HiGHS options the model needs (tolerances).
+    """
+
+    matrix: MatrixModel
+    start: Callable[[Schedule], np.ndarray | None]
+    decode: Callable[[np.ndarray], Schedule]
+    gives_bounds: bool
+    proves_infeasible: bool
+    network_states: int | None = None
+    network_arcs: int | None = None
+    network_s: float | None = None
+    highs_options: tuple[tuple[str, float], ...] = ()
+
+
+@runtime_checkable
+class Formulation(Protocol):
+    """A MILP formulation of the problem.
+
+    Attributes
+    ----------
+    name
+        Its name for ``--formulation``.
+    summary
+        One line for ``--help``.
+    """
+
+    name: str
+    summary: str
+
+    def unsupported(self, instance: SlottedInstance, params: MilpParams) -> str | None:
+        """Why the formulation cannot take this instance or these
+        parameters, or None."""
+        ...
+
+    def build(self, instance: SlottedInstance, spec: BuildSpec, progress: Progress, clock: Clock) -> BuiltModel:
+        """The model in matrix form; raises NoCoverArc, ModelTooLarge or
+        OutOfTime (from the clock)."""
+        ...
+
+    def pyomo_model(self, instance: SlottedInstance, spec: BuildSpec) -> Any:
+        """The same model as a Pyomo ``ConcreteModel``, for inspection and export."""
+        ...

@@ -1,0 +1,134 @@
+"""Typed parameters of the exact solver.
+
+:class:`MilpParams` validates itself when built. Its fields carry the command
+line flag and help text in their metadata, so the CLI and sweep configs are
+generated from this one definition: a new parameter is one field here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import InputError
+
+
+def _opt(flag: str, help: str, **extra: Any) -> dict[str, Any]:
+    return {"flag": flag, "help": help, **extra}
+
+
+@dataclass(frozen=True)
+class MilpParams:
+    """Parameters of ``solve(instance, "milp", params)``.
+
+    Attributes
+    ----------
+    time_limit_s
+        Seconds for the whole run, from reading the instance to the answer
+        (warm start, model build, LP bound, search). None: no limit.
+    gap
+        Stop once (incumbent - dual bound) / incumbent is at most this
+        fraction (0.05 = 5 %). None: HiGHS's default, 1e-4; uavmilp reports
+        ``optimal`` only when the bound meets the fleet anyway.
+    threads
+        Threads HiGHS may use. None: HiGHS's choice.
+    formulation
+        A name in ``uavmilp.milp.FORMULATIONS``: ``aggregated`` (the
+        symmetry-free flow, default) or ``paper`` (the paper's x/y/z model).
+    resolution
+        Energy step for the aggregated network: every consumption is rounded
+        up and the battery down to multiples of it (a conservative model:
+        its schedules verify on the real instance; it gives no bound). With
+        ``auto`` unset and no resolution, the exact energies are used.
+    auto_resolution
+        When the exact network does not fit the memory budget, coarsen the
+        energies automatically and solve a conservative and a relaxed network
+        (schedules from the first, proven bounds from the second).
+    warm_start
+        Start from the best verified heuristic schedule.
+    symmetry
+        Symmetry breakers in the paper formulation.
+    force
+        Run the MILP even when a heuristic already meets the proven bound.
+    verbose
+        Show HiGHS's own log on stderr.
+    memory_limit_gb
+        Largest estimated model memory to build (a policy; raise it on a big
+        machine).
+    """
+
+    time_limit_s: float | None = field(default=None, metadata=_opt("--time-limit", "seconds for the whole run"))
+    gap: float | None = field(default=None, metadata=_opt("--gap", "relative gap to stop at, a fraction (0.05 = 5 %%)"))
+    threads: int | None = field(default=None, metadata=_opt("--threads", "threads HiGHS may use (default: its own)"))
+    formulation: str = field(
+        default="aggregated", metadata=_opt("--formulation", "MILP formulation (default: %(default)s)")
+    )
+    resolution: float | None = field(
+        default=None,
+        metadata=_opt(
+            "--resolution", "aggregated model: round energies to multiples of this step (conservative; gives no bound)"
+        ),
+    )
+    auto_resolution: bool = field(
+        default=True,
+        metadata=_opt(
+            "--no-auto-resolution",
+            "do not coarsen the energies when the exact network is too large",
+            negate=True,
+        ),
+    )
+    warm_start: bool = field(
+        default=True, metadata=_opt("--no-warm-start", "do not start from the best heuristic schedule", negate=True)
+    )
+    symmetry: bool = field(
+        default=True, metadata=_opt("--no-symmetry", "paper model without symmetry breakers", negate=True)
+    )
+    force: bool = field(
+        default=False,
+        metadata=_opt("--force-solve", "solve the MILP even when a heuristic already meets the proven bound"),
+    )
+    verbose: bool = field(default=False, metadata=_opt("--verbose", "show the HiGHS log on stderr"))
+    memory_limit_gb: float = field(
+        default=4.0, metadata=_opt("--memory-limit", "largest estimated model memory to build, in GB (default: 4)")
+    )
+
+    def __post_init__(self) -> None:
+        _positive("time_limit_s", self.time_limit_s)
+        _positive("resolution", self.resolution)
+        _positive("memory_limit_gb", self.memory_limit_gb, optional=False)
+        if self.gap is not None:
+            _number("gap", self.gap)
+            if not 0 <= self.gap < 1:
+                raise InputError("gap", self.gap, "must be a fraction in [0, 1), e.g. 0.05 for 5 %")
+        if self.threads is not None and (
+            isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1
+        ):
+            raise InputError("threads", self.threads, "must be an integer >= 1")
+        if not isinstance(self.formulation, str):
+            raise InputError("formulation", self.formulation, "must be the name of a formulation")
+        for name in ("auto_resolution", "warm_start", "symmetry", "force", "verbose"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(name, getattr(self, name), "must be true or false")
+
+    @staticmethod
+    def flag(name: str) -> str:
+        """The command line flag of a field."""
+        return str(_FIELDS[name].metadata["flag"])
+
+
+_FIELDS = {f.name: f for f in dataclasses.fields(MilpParams)}
+
+
+def _number(name: str, value: Any) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(name, value, "must be a finite number")
+
+
+def _positive(name: str, value: Any, optional: bool = True) -> None:
+    if value is None and optional:
+        return
+    _number(name, value)
+    if value <= 0:
+        raise InputError(name, value, "must be > 0")

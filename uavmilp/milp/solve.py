@@ -1,0 +1,235 @@
+"""The exact solver's steps: build, hand off, bound, search, decode.
+
+:func:`run_milp` takes a slotted instance, typed parameters, an optional
+verified warm start and a proven lower bound, and returns a
+:class:`MilpOutcome`: plain numbers and a schedule (not yet verified: the
+solve layer verifies every schedule and builds the Result). Every step reads
+the run's clock, so the time limit covers the whole run, and reports progress.
+A time limit, a model too large or a solver failure is an outcome, never an
+exception.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+from ..errors import InputError
+from ..instance import SlottedInstance
+from ..progress import Clock, OutOfTime, Progress
+from ..result import BoundSource, MilpStats, Termination
+from ..schedule import Schedule
+from . import FORMULATIONS
+from .formulation import BuildSpec, BuiltModel, Formulation, ModelTooLarge, NoCoverArc
+from .highs import ceil_bound, lp_bound, set_start, solve_mip
+from .highs import load as load_highs
+from .params import MilpParams
+
+COMBINATORIAL = BoundSource.COMBINATORIAL
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """A verified schedule to start from, and the method that made it."""
+
+    method: str
+    schedule: Schedule
+
+
+@dataclass(frozen=True)
+class MilpOutcome:
+    """What the exact solver found.
+
+    ``schedule`` is the model's decoded solution or the warm start (see
+    ``from_model``); ``bound`` a proven lower bound for the real instance;
+    ``infeasible`` a proof that no schedule exists within ``max_fleet``.
+    """
+
+    schedule: Schedule | None
+    from_model: bool
+    bound: int | None
+    bound_source: BoundSource | None
+    termination: Termination
+    infeasible: str | None
+    message: str
+    stats: MilpStats
+
+
+def run_milp(
+    instance: SlottedInstance,
+    params: MilpParams,
+    warm: WarmStart | None,
+    bound: int,
+    cap: int | None,
+    clock: Clock,
+    progress: Progress,
+) -> MilpOutcome:
+    """Solve ``instance`` exactly within the clock's budget (see the module docstring)."""
+    formulation = FORMULATIONS.get(params.formulation)
+    if formulation is None:
+        raise InputError("formulation", params.formulation, f"must be one of {', '.join(FORMULATIONS)}")
+    why = formulation.unsupported(instance, params)
+    if why is not None:
+        raise InputError("formulation", params.formulation, why)
+    stats = MilpStats(formulation=formulation.name, resolution=params.resolution)
+    if warm is not None:
+        stats = dataclasses.replace(stats, warm_start_method=warm.method, warm_start_uavs=warm.schedule.fleet)
+    upper = [u for u in (None if warm is None else warm.schedule.fleet, cap) if u is not None]
+    spec = BuildSpec(
+        fleet_bound=bound,
+        max_fleet=min(upper) if upper else None,
+        kind="exact" if params.resolution is None else "conservative",
+        resolution=params.resolution,
+        memory_bytes=params.memory_limit_gb * 1e9,
+        symmetry=params.symmetry,
+    )
+    built = _build(formulation, instance, spec, warm, stats, clock, progress)
+    if isinstance(built, MilpOutcome):
+        return built
+    model, stats = built
+    return _solve_built(model, spec, params, warm, bound, stats, clock, progress)
+
+
+def _keep_warm(
+    warm: WarmStart | None,
+    bound: int | None,
+    source: BoundSource | None,
+    termination: Termination,
+    message: str,
+    stats: MilpStats,
+) -> MilpOutcome:
+    """No model answer: the verified warm start (if any) stands with the proven bound."""
+    if warm is not None:
+        message += f"; the verified {warm.method} schedule stands"
+    schedule = None if warm is None else warm.schedule
+    return MilpOutcome(schedule, False, bound, source if bound is not None else None, termination, None, message, stats)
+
+
+def _build(
+    formulation: Formulation,
+    instance: SlottedInstance,
+    spec: BuildSpec,
+    warm: WarmStart | None,
+    stats: MilpStats,
+    clock: Clock,
+    progress: Progress,
+) -> tuple[BuiltModel, MilpStats] | MilpOutcome:
+    """The model, or the outcome that ends the run (proof, too large, out of time)."""
+    t0 = time.perf_counter()
+    try:
+        with progress.phase("build", f"{spec.kind} model"):
+            model = formulation.build(instance, spec, progress, clock)
+    except NoCoverArc as exc:
+        if spec.kind == "exact":
+            reason = f"{exc}: no schedule can cover it"
+            return MilpOutcome(None, False, None, None, Termination.INFEASIBLE, reason, reason, stats)
+        why = f"{exc} at resolution {spec.resolution}; try a finer one"
+        return _keep_warm(warm, spec.fleet_bound, COMBINATORIAL, Termination.UNSUPPORTED, why, stats)
+    except ModelTooLarge as exc:
+        return _keep_warm(warm, spec.fleet_bound, COMBINATORIAL, Termination.TOO_LARGE, str(exc), stats)
+    except OutOfTime as exc:
+        why = f"{exc} while building the model"
+        return _keep_warm(warm, spec.fleet_bound, COMBINATORIAL, Termination.TIME_LIMIT, why, stats)
+    stats = dataclasses.replace(
+        stats,
+        build_s=round(time.perf_counter() - t0, 4),
+        variables=model.matrix.columns,
+        constraints=model.matrix.rows,
+        network_states=model.network_states,
+        network_arcs=model.network_arcs,
+        network_s=model.network_s,
+    )
+    return model, stats
+
+
+def _solve_built(
+    model: BuiltModel,
+    spec: BuildSpec,
+    params: MilpParams,
+    warm: WarmStart | None,
+    bound: int,
+    stats: MilpStats,
+    clock: Clock,
+    progress: Progress,
+) -> MilpOutcome:
+    """Hand-off, LP bound, the shortcut when the warm start meets it, search."""
+    t0 = time.perf_counter()
+    h = load_highs(model.matrix, params.threads, params.verbose)
+    for name, value in model.highs_options:
+        h.setOptionValue(name, value)
+    x0 = None if warm is None else model.start(warm.schedule)
+    if x0 is not None:
+        set_start(h, x0)
+    stats = dataclasses.replace(
+        stats,
+        handoff_s=round(time.perf_counter() - t0, 4),
+        warm_start_accepted=None if warm is None else x0 is not None,
+    )
+    source = BoundSource.COMBINATORIAL
+    if model.gives_bounds and not clock.expired():
+        t1 = time.perf_counter()
+        with progress.phase("LP bound"):
+            lp = ceil_bound(lp_bound(model.matrix, clock.left(), params.threads, progress))
+        stats = dataclasses.replace(stats, lp_s=round(time.perf_counter() - t1, 4), lp_bound=lp)
+        if lp is not None and lp > bound:
+            bound, source = lp, BoundSource.LP
+            if model.matrix.fleet_cut_row is not None:
+                h.changeRowBounds(model.matrix.fleet_cut_row, float(lp), float("inf"))
+                if x0 is not None:  # changing the model drops the MIP start: hand it over again
+                    set_start(h, x0)
+    if warm is not None and model.gives_bounds and bound >= warm.schedule.fleet and not params.force:
+        msg = f"the {warm.method} schedule meets the {source} bound: optimal without branching"
+        return MilpOutcome(warm.schedule, False, bound, source, Termination.BOUND_MET, None, msg, stats)
+    if clock.expired():
+        why = "the time limit is spent before the search"
+        return _keep_warm(warm, bound, source, Termination.TIME_LIMIT, why, stats)
+    return _search(h, model, spec, params, warm, bound, source, stats, clock, progress)
+
+
+def _search(
+    h: object,
+    model: BuiltModel,
+    spec: BuildSpec,
+    params: MilpParams,
+    warm: WarmStart | None,
+    bound: int,
+    source: BoundSource,
+    stats: MilpStats,
+    clock: Clock,
+    progress: Progress,
+) -> MilpOutcome:
+    """Branch and bound in HiGHS, then what its answer proves."""
+    t0 = time.perf_counter()
+    with progress.phase("search"):
+        run = solve_mip(h, clock.left(), params.gap, progress)  # type: ignore[arg-type]
+    stats = dataclasses.replace(
+        stats,
+        search_s=round(time.perf_counter() - t0, 4),
+        dual_bound=run.dual_bound,
+        nodes=run.nodes,
+        highs_status=run.highs_status,
+    )
+    if not model.gives_bounds:  # a conservative model proves nothing about the instance
+        bound, source = spec.fleet_bound, BoundSource.COMBINATORIAL
+    else:
+        dual = ceil_bound(run.dual_bound)
+        if run.termination == Termination.OPTIMAL and run.objective is not None:
+            dual = ceil_bound(run.objective)
+        if dual is not None and dual >= bound:
+            bound, source = dual, BoundSource.MILP
+    if run.termination == Termination.INFEASIBLE:
+        if model.proves_infeasible:
+            reason = f"HiGHS proved that no schedule has at most {spec.max_fleet} UAVs"
+            if spec.max_fleet is None:
+                reason = "HiGHS proved the model infeasible"
+            return MilpOutcome(None, False, None, None, Termination.INFEASIBLE, reason, reason, stats)
+        why = f"the model at resolution {spec.resolution} is infeasible; that proves nothing"
+        return _keep_warm(warm, bound, source, Termination.UNSUPPORTED, why, stats)
+    if run.x is None:
+        why = f"HiGHS ended with {run.highs_status} and no solution"
+        return _keep_warm(warm, bound, source, run.termination, why, stats)
+    schedule = model.decode(run.x)
+    if warm is not None and schedule.fleet > warm.schedule.fleet:  # HiGHS kept a worse incumbent than the start
+        return _keep_warm(warm, bound, source, run.termination, "HiGHS found no better schedule", stats)
+    return MilpOutcome(schedule, True, bound, source, run.termination, None, "", stats)

@@ -1,0 +1,120 @@
+"""Run control: one time budget for a whole run, and progress lines on stderr.
+
+A :class:`Clock` starts when the run starts (the CLI starts it before reading
+the instance), so ``--time-limit`` covers every phase: warm start, network,
+build, hand-off, LP bound and search. :class:`Progress` prints a line when a
+phase starts and, from a background thread, at least every
+``Progress.heartbeat_s`` seconds while it runs, so a long phase that cannot
+report by itself (a Pyomo compile, a network enumeration) never leaves the
+terminal silent.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import IO
+
+
+class OutOfTime(Exception):
+    """The run's time budget is spent."""
+
+
+class Clock:
+    """Wall-clock budget of one run.
+
+    Parameters
+    ----------
+    limit_s
+        Seconds for the whole run, or None for no limit.
+    """
+
+    def __init__(self, limit_s: float | None = None) -> None:
+        self.start = time.perf_counter()
+        self.limit_s = limit_s
+
+    def elapsed(self) -> float:
+        """Seconds since the run started."""
+        return time.perf_counter() - self.start
+
+    def left(self) -> float:
+        """Seconds left (``inf`` without a limit, never below 0)."""
+        if self.limit_s is None:
+            return math.inf
+        return max(0.0, self.limit_s - self.elapsed())
+
+    def expired(self) -> bool:
+        return self.left() <= 0.0
+
+    def check(self) -> None:
+        """Raise :class:`OutOfTime` once the budget is spent."""
+        if self.expired():
+            raise OutOfTime(f"the time limit of {self.limit_s:g} s is spent")
+
+
+class Progress:
+    """Progress lines ``[uavmilp] 12.3s  phase: text`` on a stream (or nowhere).
+
+    Parameters
+    ----------
+    stream
+        Where lines go (``sys.stderr`` on the command line); None is silent.
+    clock
+        The run's clock, for the elapsed time in every line.
+    """
+
+    heartbeat_s = 5.0
+
+    def __init__(self, stream: IO[str] | None, clock: Clock) -> None:
+        self.stream = stream
+        self.clock = clock
+        self._lock = threading.Lock()
+        self._phase: str | None = None
+        self._last = -math.inf
+
+    def say(self, text: str) -> None:
+        """Print one line now."""
+        if self.stream is None:
+            return
+        with self._lock:
+            phase = f"{self._phase}: " if self._phase else ""
+            print(f"[uavmilp] {self.clock.elapsed():7.1f}s  {phase}{text}", file=self.stream, flush=True)
+            self._last = time.perf_counter()
+
+    def maybe(self, text: str, every_s: float = 1.0) -> None:
+        """Print a line unless one was printed in the last ``every_s`` seconds."""
+        if time.perf_counter() - self._last >= every_s:
+            self.say(text)
+
+    @contextmanager
+    def phase(self, name: str, text: str = "started") -> Iterator[None]:
+        """Announce a phase, keep a heartbeat while it runs, report its time."""
+        previous, self._phase = self._phase, name
+        started = time.perf_counter()
+        self.say(text)
+        stop = threading.Event()
+        beat = None
+        if self.stream is not None:
+            beat = threading.Thread(target=self._beat, args=(stop, started), daemon=True)
+            beat.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            if beat is not None:
+                beat.join()
+            self.say(f"done in {time.perf_counter() - started:.1f} s")
+            self._phase = previous
+
+    def _beat(self, stop: threading.Event, started: float) -> None:
+        while not stop.wait(0.5):
+            if time.perf_counter() - self._last >= self.heartbeat_s:
+                self.say(f"still running ({time.perf_counter() - started:.0f} s)")
+
+
+def silent(clock: Clock | None = None) -> Progress:
+    """A Progress that prints nothing."""
+    return Progress(None, clock or Clock())
