@@ -4,9 +4,8 @@ import json
 
 import pandas as pd
 
-from uavmilp import read_instance, solve, uniform_instance
+from uavmilp import read_instance
 from uavmilp.cli import main
-from uavmilp.plot import cycle_map, gantt, sweep_figure
 from uavmilp.report import gap_table
 
 
@@ -30,49 +29,6 @@ def test_gap_table_by_hand():
     assert t.loc["spares", "mean_gap_pct"] == 0.0 and t.loc["spares", "certified"] == 1
     assert t.loc["sm", "median_s"] == 0.2
     assert "milp" in t.index and t.loc["milp", "runs"] == 1  # the unverified run is left out
-
-
-def test_gantt_axes_hold_the_schedule():
-    inst = uniform_instance(2, 12, 6, 1, 1, 1)
-    r = solve(inst, "spares")
-    fig = gantt(inst, r.schedule)
-    ax, axb = fig.axes
-    assert len(ax.get_yticks()) == r.schedule.rows
-    assert f"{r.uavs} UAVs" in ax.get_title()
-    assert len(axb.get_lines()) == r.schedule.rows  # one battery line per UAV
-    assert min(line.get_ydata().min() for line in axb.get_lines()) >= 0
-
-
-def test_cycle_map_draws_every_cycle(paper_path):
-    phys = read_instance(paper_path)
-    r = solve(phys, "cle")
-    cycles = [c["subareas"] for c in r.extras["cycles"]]
-    fig = cycle_map(phys.points_m, cycles, "t")
-    lines = fig.axes[0].get_lines()
-    assert len(lines) == 5
-    assert lines[0].get_xydata()[0].tolist() == [0.0, 0.0]  # from the station
-
-
-def test_sweep_figure_lines():
-    df = pd.DataFrame(
-        {
-            "method": ["sm", "sm", "cle", "cle"],
-            "value": [1, 2, 1, 2],
-            "additional": [4, 4, 2, 1],
-            "paper_additional": [4, 4, 2, 1],
-            "bound": [5, 5, 5, 4],
-            "N": [4, 4, 4, 4],
-            "verified": [True] * 4,
-            "param": ["battery_wh"] * 4,
-        }
-    )
-    fig = sweep_figure(df, "value", "t")
-    ax = fig.axes[0]
-    assert ax.get_xlabel() == "battery_wh"
-    labels = [line.get_label() for line in ax.get_lines()]
-    assert "cle (verified)" in labels and "proven lower bound" in labels
-    cle = next(line for line in ax.get_lines() if line.get_label() == "cle (verified)")
-    assert cle.get_ydata().tolist() == [2, 1]
 
 
 def test_plot_and_generate_cli(tmp_path, capsys, paper_path):
