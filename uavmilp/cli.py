@@ -355,15 +355,13 @@ def _report(args: argparse.Namespace) -> int:
 def _plot(args: argparse.Namespace) -> int:
     from . import plot
 
+    plot.check_plot_path(args.output)
     check_output_path(args.output, "--output")
     if args.file.endswith(".csv"):
         from .report import read_results
 
-        df = read_results(args.file)
-        plot.sweep_figure(df, "value", args.title or str(df["sweep"].iloc[0]), args.output)
-        print(f"uavmilp: wrote {args.output}")
-        return 0
-    if args.map:
+        fig = plot.results_figure(read_results(args.file), title=args.title)
+    elif args.map:
         from .solving import solve
 
         raw = read_instance(args.file)
@@ -373,13 +371,12 @@ def _plot(args: argparse.Namespace) -> int:
         stats = r.stats
         cycles = [list(c.subareas) for c in getattr(stats, "cycles", ())] or [[j] for j in range(1, raw.subareas + 1)]
         title = args.title or f"{raw.name}: {args.method}, {r.uavs} UAVs (verified)"
-        plot.cycle_map(raw.points_m, cycles, title, args.output)
-        print(f"uavmilp: wrote {args.output}")
-        return 0
-    if not args.instance:
-        raise InputError("--instance", None, "a schedule plot needs the instance it belongs to")
-    instance = as_slotted(read_instance(args.instance))
-    plot.gantt(instance, read_schedule(args.file), args.output)
+        fig = plot.cycle_map(raw, cycles, title)
+    else:
+        if not args.instance:
+            raise InputError("--instance", None, "a schedule plot needs the instance it belongs to")
+        fig = plot.gantt(read_instance(args.instance), read_schedule(args.file), title=args.title)
+    plot.save_figure(fig, args.output)
     print(f"uavmilp: wrote {args.output}")
     return 0
 
