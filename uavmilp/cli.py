@@ -60,8 +60,9 @@ def _add_milp_options(s: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from .solving import METHODS
+    from .solving import methods
 
+    METHODS = methods()
     p = argparse.ArgumentParser(
         prog="uavmilp",
         description="Fewest UAVs for continuous coverage with recharging: exact MILPs, heuristics, a verifier. "

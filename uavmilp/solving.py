@@ -30,7 +30,14 @@ from .schedule import Schedule
 from .verify import verify
 
 EXACT = "milp"
-METHODS: tuple[str, ...] = (*HEURISTICS, EXACT)
+
+
+def methods() -> tuple[str, ...]:
+    """Every method name: the registered heuristics, then ``"milp"``."""
+    return (*HEURISTICS, EXACT)
+
+
+METHODS: tuple[str, ...] = methods()
 _NO_SCHEDULE = {
     Termination.TIME_LIMIT,
     Termination.ITERATION_LIMIT,
@@ -100,7 +107,7 @@ def solve(
         return solve_milp(instance, params, warm_start, progress=progress, clock=clock)
     heuristic = HEURISTICS.get(method)
     if heuristic is None:
-        raise InputError("method", method, f"must be one of {', '.join(METHODS)}")
+        raise InputError("method", method, f"must be one of {', '.join(methods())}")
     if params is not None or warm_start is not None:
         raise InputError("params", params, f"MILP parameters and warm starts apply to method {EXACT!r} only")
     clock = clock or Clock()
@@ -266,4 +273,4 @@ def _best_bound(slot: SlottedInstance, answer: _Answer) -> tuple[int | None, Bou
     return cheap, None if cheap is None else BoundSource.COMBINATORIAL
 
 
-__all__ = ["EXACT", "METHODS", "solve", "solve_milp", "warm_start_candidates"]
+__all__ = ["EXACT", "METHODS", "methods", "solve", "solve_milp", "warm_start_candidates"]

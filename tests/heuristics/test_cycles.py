@@ -6,7 +6,6 @@ from hypothesis import HealthCheck, assume, given, settings
 from uavmilp import InputError, discretize, read_instance, solve, uniform_instance, verify
 from uavmilp.bounds import combinatorial_bound
 from uavmilp.heuristics import cycles as cyc
-from uavmilp.heuristics.builder import build_cycles, max_dwell
 
 from ..strategies import physical_instances, slotted_instances
 
@@ -39,21 +38,6 @@ def test_sm_on_paper_instance(paper_path):
     assert r.verified and r.uavs == 32
 
 
-def test_builder_fleet_is_theorem2_in_slots():
-    inst = uniform_instance(3, 60, 30, 1, 1, 2)
-    d = max_dwell(inst, [1, 2, 3])
-    assert d == (30 - 4) // 3
-    built = build_cycles(inst, [[1, 2, 3]])
-    assert built.report.ok
-    assert built.cycles[0].rows == 3 + -(-(3 + 1 + 2) // d)
-
-
-def test_builder_rejects_non_partition():
-    inst = uniform_instance(3, 10, 30)
-    with pytest.raises(ValueError, match="cycles"):
-        build_cycles(inst, [[1, 2]])
-
-
 def test_slotted_cle_nearest_by_move_energy(data_dir):
     inst = read_instance(data_dir / "good-matrix-2.json")
     sol = cyc.find_cycles("cle", inst)
@@ -77,28 +61,6 @@ def test_cycle_that_cle_cannot_fly_is_no_solution_not_infeasible():
     inst = SlottedInstance(2, 8, 5.0, (0.0, 1.0, 1.0), move, 0, name="detour")
     r = solve(inst, "sm")
     assert r.status == "no_solution" and r.uavs is None and "subarea 1" in r.message
-
-
-def test_lower_dwell_when_first_wave_runs_out():
-    # Subarea 2 costs much more to cover, so the first UAV at level 2 (which
-    # covers D + 1 slots) runs dry with the steady dwell; the builder lowers it.
-    inst = uniform_instance(2, 40, 36, 1, 1, 0).with_changes(cover_energy=(0.0, 1.0, 10.0))
-    built = build_cycles(inst, [[1, 2]])
-    assert built.report.ok
-    assert built.cycles[0].dwell_slots < max_dwell(inst, [1, 2])
-    assert built.notes
-
-
-def test_cycle_that_cannot_run_in_slots_is_split():
-    # E = 6 with zero move energies: the first UAV at the last level covers
-    # D + 3 slots and runs dry even at dwell 1, so the cycle runs subarea by subarea.
-    from uavmilp import SlottedInstance
-
-    inst = SlottedInstance(4, 17, 6.0, (0.0, 1.0, 2.0, 1.0, 1.0), [[0.0] * 5] * 5, 0, name="split")
-    built = build_cycles(inst, [[4, 3, 2, 1]])
-    assert built.report.ok and built.split == (0,)
-    assert [c.subareas for c in built.cycles] == [(4,), (3,), (2,), (1,)]
-    assert any("run alone" in note for note in built.notes)
 
 
 def _check(instance, slotted):

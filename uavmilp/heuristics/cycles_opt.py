@@ -180,10 +180,18 @@ def run(instance: SlottedInstance) -> CyclesOptResult:
         if period is not None:
             predicted = int(sum(costs[c] for c in chosen))
             out = _periodic_result(instance, [columns[c] for c in chosen], predicted, len(columns), exhaustive, rounds)
-            if not out.built.split:
+            if out.built.split:
+                for k in out.built.split:  # a chosen cycle cannot run in slots: drop it, solve again
+                    costs[chosen[k]] = float(10 * n + 10)
+                continue
+            # A cycle whose dwell the builder lowered costs more: re-cost it and solve again.
+            changed = False
+            for col, b in zip(chosen, out.built.cycles):
+                actual = float(rows_for(len(b.subareas), b.dwell_slots))
+                if actual > costs[col]:
+                    costs[col], changed = actual, True
+            if not changed:
                 return out
-            for k in out.built.split:  # a chosen cycle cannot run in slots: drop it, solve again
-                costs[chosen[k]] = float(10 * n + 10)
             continue
         built = build_cycles(instance, [columns[c] for c in chosen])
         if built.split:  # a chosen cycle cannot run in slots at all: drop it, solve again

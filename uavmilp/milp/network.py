@@ -44,18 +44,7 @@ class NetworkTooLarge(Exception):
         self.arcs_so_far = arcs_so_far
 
 
-def _units_up(x: np.ndarray, r: float) -> np.ndarray:
-    """Least k with k·r >= x (robust to floating point)."""
-    k = np.ceil(x / r)
-    k = np.where((k - 1) * r >= x, k - 1, k)
-    return np.where(k * r < x, k + 1, k)
-
-
-def _units_down(x: np.ndarray, r: float) -> np.ndarray:
-    """Largest k with k·r <= x (robust to floating point)."""
-    k = np.floor(x / r)
-    k = np.where(k * r > x, k - 1, k)
-    return np.where((k + 1) * r <= x, k + 1, k)
+_SNAP = 1e-9  # a consumption within this many units of a whole number counts as that number
 
 
 class EnergyModel:
@@ -80,14 +69,18 @@ class EnergyModel:
         if resolution is None or not resolution > 0:
             raise ValueError("a conservative or relaxed network needs a resolution > 0")
         r = float(resolution)
+        # Snapping near-whole unit counts (0.3 / 0.1 is 2.9999999999999996) can be off by at
+        # most _SNAP units per action, and a UAV takes at most `slots` actions between two
+        # charges: the battery absorbs that much, so both directions stay exact.
+        slack = instance.slots * _SNAP
         if kind == "conservative":
-            self.full = float(_units_down(np.array(e), r))
-            self.cover = _units_up(instance.cover, r)
-            self.move = _units_up(instance.move, r)
+            self.full = float(np.floor(e / r - slack))
+            self.cover = np.ceil(instance.cover / r - _SNAP)
+            self.move = np.ceil(instance.move / r - _SNAP)
         else:
-            self.full = float(_units_up(np.array(e + tolerance(e)), r))
-            self.cover = _units_down(instance.cover, r)
-            self.move = _units_down(instance.move, r)
+            self.full = float(np.ceil((e + tolerance(e)) / r + slack))
+            self.cover = np.floor(instance.cover / r + _SNAP)
+            self.move = np.floor(instance.move / r + _SNAP)
         self.floor = 0.0
         self._lists()
 
@@ -392,7 +385,8 @@ def _row_start_states(net: Network, schedule: Schedule) -> list[State] | None:
 
     for m in range(schedule.rows):  # rows whose end battery follows from a refill inside them
         end_bat[m] = replay(m, None)
-    for _ in range(schedule.rows):  # propagate around each successor cycle
+    changed = True
+    while changed:  # propagate around each successor cycle (each pass fills at least one value)
         changed = False
         for m in range(schedule.rows):
             if end_bat[m] is not None and start_bat[succ[m]] is None:
@@ -401,8 +395,6 @@ def _row_start_states(net: Network, schedule: Schedule) -> list[State] | None:
             if start_bat[m] is not None and end_bat[m] is None:
                 end_bat[m] = replay(m, start_bat[m])
                 changed = True
-        if not changed:
-            break
     out: list[State] = []
     for m, s in enumerate(initial):
         bat = start_bat[m] if start_bat[m] is not None else en.full  # a cycle that never charges draws nothing
