@@ -50,9 +50,16 @@ def _add_milp_options(s: argparse.ArgumentParser) -> None:
             action = "store_false" if meta.get("negate") else "store_true"
             g.add_argument(meta["flag"], dest=dest, action=action, default=None, help=meta["help"])
             continue
-        kind = {"float | None": float, "int | None": int, "float": float, "str": str}[str(f.type)]
+        kind = {"float | None": float, "int | None": int, "float": float, "str": str, "str | None": str}[str(f.type)]
         extra: dict[str, Any] = {"choices": list(FORMULATIONS)} if f.name == "formulation" else {}
-        metavar = {"time_limit_s": "S", "gap": "G", "threads": "N", "resolution": "E", "memory_limit_gb": "GB"}
+        metavar = {
+            "time_limit_s": "S",
+            "gap": "G",
+            "threads": "N",
+            "resolution": "E",
+            "memory_limit_gb": "GB",
+            "export": "FILE",
+        }
         g.add_argument(
             meta["flag"], dest=dest, type=kind, default=None, metavar=metavar.get(f.name), help=meta["help"], **extra
         )
@@ -212,6 +219,8 @@ def _solve(args: argparse.Namespace) -> int:
 
     if args.schedule_out:
         check_output_path(args.schedule_out, "--schedule-out")
+    if args.milp_export:
+        check_output_path(args.milp_export, "--export")
     params, flags = _milp_params(args)
     instance = read_instance(args.instance)
     warm = read_schedule(args.warm_start) if args.warm_start else None

@@ -200,3 +200,15 @@ def test_heuristics_refuse_milp_parameters():
 
     with pytest.raises(InputError, match="milp"):
         solve(uniform_instance(1, 6, 4), "cle", MilpParams(time_limit_s=1))
+
+
+@pytest.mark.parametrize("suffix", [".lp", ".mps"])
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_export_writes_the_model(tmp_path, suffix, formulation):
+    path = tmp_path / f"model{suffix}"
+    r = solve_milp(
+        uniform_instance(1, 6, 4, 1, 1, 0), MilpParams(formulation=formulation, force=True, export=str(path))
+    )
+    assert r.status == "optimal"
+    text = path.read_text()
+    assert ("one_uav_covers_each_subarea" in text) if suffix == ".lp" else ("ROWS" in text and "COLUMNS" in text)

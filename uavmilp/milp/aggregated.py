@@ -30,7 +30,9 @@ from .highs import MatrixModel
 from .network import Network, NetworkTooLarge, build_network, decompose, schedule_flow
 from .params import MilpParams
 
-BYTES_PER_ARC = 400  # enumeration lists, arrays, the sparse matrix and HiGHS's copy (benchmarks/formulations.py)
+# Peak memory per arc of a whole run (enumeration, arrays, matrix, HiGHS's copies and search), measured on
+# the 4x4 grid at T = 48 (110,375 arcs, about 1,460 bytes per arc); see docs/limits.md.
+BYTES_PER_ARC = 1500
 
 
 def _cover_groups(net: Network) -> tuple[list[tuple[int, int]], np.ndarray, np.ndarray]:
@@ -220,6 +222,7 @@ class Aggregated:
             matrix=matrix,
             start=start,
             decode=decode,
+            pyomo_model=lambda: build_aggregated_model(net, spec.fleet_bound, spec.max_fleet),
             gives_bounds=spec.kind in ("exact", "relaxed"),
             proves_infeasible=spec.kind == "exact",
             network_states=len(net.states),

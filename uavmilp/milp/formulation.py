@@ -73,6 +73,8 @@ class BuiltModel:
         A verified schedule's MIP start, or None if it does not fit the model.
     decode
         A solution vector back to a schedule (which the verifier then checks).
+    pyomo_model
+        The same model as a Pyomo ``ConcreteModel``, built on demand (export).
     gives_bounds
         Its LP, dual and optimal values are lower bounds for the real instance
         (exact and relaxed models, not conservative ones).
@@ -90,6 +92,7 @@ class BuiltModel:
     decode: Callable[[np.ndarray], Schedule]
     gives_bounds: bool
     proves_infeasible: bool
+    pyomo_model: Callable[[], Any] | None = None
     network_states: int | None = None
     network_arcs: int | None = None
     network_s: float | None = None

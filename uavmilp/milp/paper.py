@@ -305,6 +305,7 @@ class Paper:
             matrix=matrix,
             start=start,
             decode=decode_x,
+            pyomo_model=lambda: model,
             gives_bounds=True,
             proves_infeasible=True,
             # the battery rows are in units of E: keep HiGHS's slack below the verifier's ε

@@ -57,18 +57,28 @@ class MilpParams:
     memory_limit_gb
         Largest estimated model memory to build (a policy; raise it on a big
         machine).
+    export
+        Write the model that is solved to this file before the search
+        (``.lp`` or ``.mps``, by Pyomo), for inspection or other solvers.
     """
 
-    time_limit_s: float | None = field(default=None, metadata=_opt("--time-limit", "seconds for the whole run"))
+    time_limit_s: float | None = field(
+        default=None,
+        metadata=_opt(
+            "--time-limit", "seconds for the whole run, from reading the instance to the answer (default: none)"
+        ),
+    )
     gap: float | None = field(default=None, metadata=_opt("--gap", "relative gap to stop at, a fraction (0.05 = 5 %%)"))
     threads: int | None = field(default=None, metadata=_opt("--threads", "threads HiGHS may use (default: its own)"))
     formulation: str = field(
-        default="aggregated", metadata=_opt("--formulation", "MILP formulation (default: %(default)s)")
+        default="aggregated", metadata=_opt("--formulation", "MILP formulation (default: aggregated)")
     )
     resolution: float | None = field(
         default=None,
         metadata=_opt(
-            "--resolution", "aggregated model: round energies to multiples of this step (conservative; gives no bound)"
+            "--resolution",
+            "aggregated model: round energies to multiples of this step, in the instance's energy unit "
+            "(conservative: its schedules verify, it gives no bound; default: exact energies)",
         ),
     )
     auto_resolution: bool = field(
@@ -94,6 +104,10 @@ class MilpParams:
         default=4.0, metadata=_opt("--memory-limit", "largest estimated model memory to build, in GB (default: 4)")
     )
 
+    export: str | None = field(
+        default=None, metadata=_opt("--export", "write the model to this .lp or .mps file before solving")
+    )
+
     def __post_init__(self) -> None:
         _positive("time_limit_s", self.time_limit_s)
         _positive("resolution", self.resolution)
@@ -108,6 +122,8 @@ class MilpParams:
             raise InputError("threads", self.threads, "must be an integer >= 1")
         if not isinstance(self.formulation, str):
             raise InputError("formulation", self.formulation, "must be the name of a formulation")
+        if self.export is not None and not str(self.export).lower().endswith((".lp", ".mps")):
+            raise InputError("export", self.export, "must end in .lp or .mps")
         for name in ("auto_resolution", "warm_start", "symmetry", "force", "verbose"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "must be true or false")

@@ -88,6 +88,9 @@ def run_milp(
     if isinstance(built, MilpOutcome):
         return built
     model, stats = built
+    if params.export is not None and model.pyomo_model is not None:
+        with progress.phase("export", params.export):
+            model.pyomo_model().write(params.export, io_options={"symbolic_solver_labels": True})
     return _solve_built(model, spec, params, warm, bound, stats, clock, progress)
 
 
