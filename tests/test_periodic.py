@@ -7,15 +7,18 @@ the closed form 1 + ceil(1 * (0 + 2) / 2) = 2.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from uavmilp import InputError, schedule_from_dict, solve, uniform_instance, verify
+from uavmilp import InputError, SlottedInstance, schedule_from_dict, solve, uniform_instance, verify
 from uavmilp.bounds import combinatorial_bound
 from uavmilp.heuristics.spares import uniform_fleet
-from uavmilp.schedule import SCHEDULE_FORMAT
+from uavmilp.schedule import SCHEDULE_FORMAT, UavState
 from uavmilp.solver import solve_milp
 
+from .reference_verifier import reference_verify
 from .strategies import tiny_instances
 
 INST = uniform_instance(1, 4, 4, 1, 1, 0, mode="periodic", name="p")
@@ -51,7 +54,9 @@ def test_valid_periodic_schedule():
 
 def test_swapped_successors_break_continuity():
     rep = verify(INST, sched([A, B], [AT_STATION, AT_ONE], [1, 0]))
-    assert {r for r, _, _ in rules(rep)} == {"continuity"}
+    assert {("continuity", 0, 3), ("continuity", 1, 3)} <= rules(rep)
+    # Row 0 really starts with what row 1 left (2), not its stated 4: energy too.
+    assert {r for r, _, _ in rules(rep)} == {"continuity", "energy"}
 
 
 def test_successor_needs_no_more_battery_than_left():
@@ -65,7 +70,140 @@ def test_charge_done_must_be_below_tc():
     inst = uniform_instance(1, 4, 4, 1, 1, 1, mode="periodic", name="p")
     bad = dict(AT_STATION, charge_done=1)
     rep = verify(inst, sched([A, B], [bad, AT_ONE], [0, 1]))
-    assert any(v.rule == "continuity" and "charge_done" in v.message for v in rep.violations)
+    assert any(v.rule == "initial" and "charge_done" in v.message for v in rep.violations)
+
+
+def test_initial_battery_above_e():
+    rep = verify(INST, sched([A, B], [dict(AT_STATION, battery=4 + 2e-9 * 4), AT_ONE], [0, 1]))
+    # Row 0 is its own successor and leaves E: its stated start is also too high for continuity.
+    assert rules(rep) == {("initial", 0, 0), ("continuity", 0, 3)}
+    # Within ε above E is only floating point: accepted.
+    rep = verify(INST, sched([A, B], [dict(AT_STATION, battery=4 + 0.5e-9 * 4), AT_ONE], [0, 1]))
+    assert rep.ok
+
+
+def test_charge_done_away_from_the_station():
+    inst = uniform_instance(1, 4, 4, 1, 1, 1, mode="periodic", name="p")
+    rep = verify(inst, sched([A, B], [AT_STATION, dict(AT_ONE, charge_done=0)], [0, 1]))
+    assert any(v.rule == "initial" and "subarea 1" in v.message for v in rep.violations)
+
+
+@pytest.mark.parametrize(
+    ("initial", "successor", "field"),
+    [
+        ([AT_STATION, dict(AT_ONE, location=2)], [0, 1], r"initial\[1\]\.location: must be a location 0\.\.1"),
+        ([AT_STATION, dict(AT_ONE, location=7)], [1, 0], r"initial\[1\]\.location"),
+    ],
+)
+def test_periodic_input_errors(initial, successor, field):
+    with pytest.raises(InputError, match=field):
+        verify(INST, sched([A, B], initial, successor))
+
+
+def test_periodic_data_missing_or_not_a_permutation():
+    good = sched([A, B], [AT_STATION, AT_ONE], [0, 1])
+    with pytest.raises(InputError, match=r"^successor"):
+        verify(INST, replace(good, successor=(0, 0)))
+    with pytest.raises(InputError, match=r"^initial"):
+        verify(INST, replace(good, initial=good.initial[:1]))
+    with pytest.raises(InputError, match=r"^initial\[0\]\.battery"):
+        verify(INST, replace(good, initial=(UavState(0, float("nan")), good.initial[1])))
+
+
+def test_initial_battery_below_minus_epsilon():
+    # A state at a period boundary may sit at -ε (an action may end there), not lower.
+    good = sched([A, B], [AT_STATION, AT_ONE], [0, 1])
+    eps = 1e-9 * INST.battery
+    for battery, broken in ((-0.5 * eps, False), (-1.5 * eps, True), (-2.0, True)):
+        low = replace(good, initial=(good.initial[0], UavState(1, battery)))
+        assert (("initial", 1, 0) in rules(verify(INST, low))) is broken
+
+
+# -- drain: energy cannot be borrowed from the tolerance ------------------------------
+
+LOOPHOLE = SlottedInstance(1, 2, 100.0, (0, 1e-8), [[0, 1], [1, 0]], 0, mode="periodic", name="loophole")
+
+
+def test_loophole_one_row_covering_forever_is_drain():
+    """The audit's case: ε = 1e-7 > two covers of 1e-8, so continuity holds up to
+    ε and the row never moves; it was "valid: 0 UAVs" while the bound says 2."""
+    s = sched([["cover:1", "cover:1"]], [dict(AT_ONE, battery=50)], [0])
+    rep = verify(LOOPHOLE, s)
+    assert rules(rep) == {("drain", 0, 0)}
+    assert "drain" in rep.violations[0].message and "cover:1" in rep.violations[0].message
+    assert rep.fleet == s.fleet == 1  # it covers (and starts away): it is a UAV
+    assert reference_verify(LOOPHOLE, s.to_dict()) == (False, 1)
+    assert combinatorial_bound(LOOPHOLE) == 2
+
+
+def test_loophole_is_drain_even_with_exact_continuity():
+    s = sched([["cover:1", "cover:1"]], [dict(AT_ONE, battery=2e-8)], [0])
+    assert rules(verify(LOOPHOLE, s)) == {("drain", 0, 0)}
+
+
+def _shuttle_instance(shuttle_energy):
+    """2 subareas, P = 4, E = 4, covers 1, station moves 1, moves 1<->2 cost ``shuttle_energy``."""
+    move = [[0, 1, 1], [1, 0, shuttle_energy], [1, shuttle_energy, 0]]
+    return SlottedInstance(2, 4, 4.0, (0, 1, 1), move, 0, mode="periodic", name="shuttle")
+
+
+def _shuttle_schedule():
+    rows, initial = [], []
+    for j in (1, 2):  # two UAVs per subarea: cover 2 slots, home, out
+        rows += [[f"cover:{j}", f"cover:{j}", f"move:{j}>0", f"move:0>{j}"]]
+        rows += [[f"move:{j}>0", f"move:0>{j}", f"cover:{j}", f"cover:{j}"]]
+        initial += [dict(AT_ONE, location=j, battery=3), dict(AT_ONE, location=j, battery=1)]
+    rows.append(["move:1>2", "move:2>1", "move:1>2", "move:2>1"])  # never charges, never covers
+    initial.append(dict(AT_ONE, battery=0))
+    return sched(rows, initial, [0, 1, 2, 3, 4])
+
+
+def test_drain_allows_a_cycle_that_uses_no_energy():
+    rep = verify(_shuttle_instance(0), _shuttle_schedule())
+    assert rep.ok, rep.violations
+    assert rep.fleet == 5  # the shuttle is away from the station: a UAV
+    assert reference_verify(_shuttle_instance(0), _shuttle_schedule().to_dict()) == (True, 5)
+
+
+def test_drain_rejects_any_energy_without_a_charge():
+    # A shuttle move of 1e-12 is far below ε = 4e-9, but it repeats every period.
+    rep = verify(_shuttle_instance(1e-12), _shuttle_schedule())
+    assert rules(rep) == {("drain", 4, 0)}
+
+
+def test_continuity_tolerance_lends_no_energy():
+    """Reading the successor's stated battery as its real one would let every
+    period boundary lend ε. Here one sortie needs 1.5ε beyond E and borrows
+    0.9ε at the boundary: 2 UAVs would pass although the bound (and the true
+    optimum) is 3. A row really starts with the smaller of its stated battery
+    and what its predecessor left, so the sortie ends at -1.5ε < -ε."""
+    eps = 1e-9
+    inst = SlottedInstance(1, 2, 1.0, (0, (1 + 1.5 * eps) / 2), [[0, 0], [0, 0]], 0, mode="periodic", name="lend")
+    c = float(inst.cover[1])
+    x = ["cover:1", "move:1>0"]  # second half of a sortie, then home (Tc = 0: full at once)
+    y = ["move:0>1", "cover:1"]  # out, first half
+    s = sched([x, y], [dict(AT_ONE, battery=1 - c + 0.9 * eps), dict(AT_STATION, battery=1)], [1, 0])
+    rep = verify(inst, s)
+    assert rules(rep) == {("energy", 0, 0)}  # continuity itself holds: 0.9ε < ε
+    assert reference_verify(inst, s.to_dict()) == (False, 2)
+    assert combinatorial_bound(inst) == 3
+
+
+# -- the periodic fleet -----------------------------------------------------------------
+
+
+def test_idle_cycle_at_the_station_is_not_a_uav():
+    s = sched([A, B, IDLE], [AT_STATION, AT_ONE, AT_STATION], [0, 1, 2])
+    rep = verify(INST, s)
+    assert rep.ok and rep.fleet == 2
+    trimmed = s.without_unused_rows()
+    assert trimmed.rows == 2 and trimmed.successor == (0, 1) and verify(INST, trimmed).fleet == 2
+
+
+def test_without_unused_rows_renumbers_successors():
+    s = sched([IDLE, A, B], [AT_STATION, AT_STATION, AT_ONE], [0, 2, 1])
+    trimmed = s.without_unused_rows()
+    assert trimmed.successor == (1, 0) and trimmed.initial == s.initial[1:]
 
 
 def test_coverage_needed_in_every_slot():

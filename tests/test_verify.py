@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import pytest
 
-from uavmilp import schedule_from_dict, uniform_instance, verify
+from uavmilp import InputError, schedule_from_dict, uniform_instance, verify
+from uavmilp.energy import REL_TOL, tolerance
 from uavmilp.schedule import SCHEDULE_FORMAT
 
 INST = uniform_instance(1, 6, 4, 1, 1, 1, name="one")
@@ -98,9 +99,81 @@ def test_leaving_before_charge_is_done():
     assert ("charging", 0, 5) in rules(rep)
 
 
-def test_shape_rule():
-    rep = verify(INST, sched(A[:6], B[:6], C[:6]))
-    assert [v.rule for v in rep.violations] == ["shape"]
+# -- input errors: a schedule that does not describe anything in the instance --------
+
+
+@pytest.mark.parametrize(
+    ("rows", "field"),
+    [
+        ((A[:6], B[:6], C[:6]), r"actions\[0\]: every row needs T \+ 1 = 7 actions \(got 6\)"),
+        (
+            (A, B, [*C[:3], "cover:99", *C[4:]]),
+            r"actions\[2\]\[3\]: the instance has subareas 1\.\.1 \(got 'cover:99'\)",
+        ),
+        ((A, ["move:0>2", *B[1:]], C), r"actions\[1\]\[0\]: .*moves i>j between distinct locations 0\.\.1"),
+        ((A, B, ["move:0>0", *C[1:]]), r"actions\[2\]\[0\]"),
+        ((), r"actions: a schedule needs at least one row"),
+    ],
+)
+def test_input_errors_name_the_field(rows, field):
+    with pytest.raises(InputError, match=field):
+        verify(INST, sched(*rows))
+
+
+def test_mode_mismatch_is_an_input_error():
+    periodic = sched(A, initial=[{"location": 0, "battery": 4, "charge_done": None}], successor=[0], mode="periodic")
+    with pytest.raises(InputError, match=r"^mode: .*horizon mode"):
+        verify(INST, periodic)
+    with pytest.raises(InputError, match=r"^mode"):
+        verify(INST.with_changes(mode="periodic", horizon=7), sched(A, B, C))
+
+
+def test_verify_cli_exit_codes(tmp_path, capsys):
+    """SPEC §7: 0 valid, 1 rule violations, 2 invalid input (nothing about rules)."""
+    import json
+
+    from uavmilp import write_instance
+    from uavmilp.cli import main
+
+    inst = tmp_path / "i.json"
+    write_instance(inst, INST)
+    cases = {
+        0: [A, B, C],
+        1: [A, B, ["idle"] * 7],
+        2: [A, B, [*C[:3], "cover:99", *C[4:]]],
+    }
+    for code, rows in cases.items():
+        path = tmp_path / f"s{code}.json"
+        path.write_text(json.dumps({"format": SCHEDULE_FORMAT, "instance": "one", "actions": rows}))
+        assert main(["verify", str(inst), str(path)]) == code
+        out = capsys.readouterr()
+        if code == 2:
+            assert "actions[2][3]" in out.err and "[" not in out.out
+
+
+# -- the one tolerance ε = 1e-9·E -----------------------------------------------------
+
+
+def test_tolerance_is_one_epsilon_of_e():
+    """The audit's instance: out, 10 covers, home costs 12 and E = 12 - 5e-9, so
+    the battery ends at -5e-9 >= -ε = -1.2e-8: one UAV is a valid schedule."""
+    inst = uniform_instance(1, 11, 11.999999995, 1, 1, 2, name="one")
+    row = ["move:0>1"] + ["cover:1"] * 10 + ["move:1>0"]
+    rep = verify(inst, sched(row))
+    assert rep.ok and rep.fleet == 1
+    assert -tolerance(inst.battery) <= rep.min_battery < 0
+    # 2ε short: the same sortie ends at -2.4e-8 < -ε.
+    rep = verify(inst.with_changes(battery=12 - 2e-8), sched(row))
+    assert rules(rep) == {("energy", 0, 11)}
+
+
+@pytest.mark.parametrize(("shortfall", "ok"), [(0.5, True), (0.999, True), (1.001, False), (3, False)])
+def test_energy_tolerance_edge(shortfall, ok):
+    # E is short of the sortie's 4 energy by `shortfall` times ε = 1e-9·E.
+    battery = 4 / (1 + shortfall * REL_TOL)
+    rep = verify(INST.with_changes(battery=battery), sched(A, B, C))
+    assert rep.ok is ok
+    assert ok or {r for r, _, _ in rules(rep)} == {"energy"}
 
 
 def test_collects_every_violation():
@@ -112,8 +185,6 @@ def test_collects_every_violation():
 
 @pytest.mark.parametrize("bad", ["fly:0>1", "cover:x", "move:0-1", 3, "cover:0"])
 def test_bad_action_strings(bad):
-    from uavmilp import InputError
-
     with pytest.raises(InputError, match=r"actions\[0\]\[0\]"):
         sched([bad, *A[1:]])
 

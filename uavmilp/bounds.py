@@ -1,37 +1,42 @@
 """Cheap combinatorial lower bounds on the fleet (no solver).
 
-Derivation (docs/bounds.md):
+Every bound here holds for every schedule the verifier accepts, so energy is
+compared with the one tolerance ε = 1e-9·E of SPEC §3 rule 5, and slot counts
+err upwards (:func:`uavmilp.energy.slots_upper`). Derivation (docs/bounds.md):
 
+* A sortie leaves the station with at most E (a charge sets the battery to E,
+  and a periodic row never starts with more than its predecessor left), and its
+  battery may end at -ε. So it covers at most
+  C = slots_upper(E - min_out - min_back, c_min) slots (cheapest flight out,
+  cheapest flight back, cheapest cover); between two sorties a UAV spends at
+  least G = Tc + 2 slots not covering (home, Tc charges, out).
 * Horizon mode, L = T - 1 coverage slots. At slot 1 every subarea needs its own
   UAV, so F >= N. With F = N every UAV covers in every slot 1..T-1 and never
-  moves, which needs L <= D_j = floor((E - e_0j - e_j0) / c_j) for every j;
-  otherwise F >= N + 1.
-* A sortie covers at most C = floor((E - min_out - min_back) / c_min) slots in
-  all (cheapest flight out, cheapest flight back, cheapest cover), and between
-  two sorties a UAV spends at least G = Tc + 2 slots not covering (home, Tc
-  charges, out). One UAV thus covers at most cap(L) = max_s min(s*C, L-(s-1)*G)
-  of the L slots, and N*L cover-slots are needed: F >= ceil(N*L / cap(L)).
-* Periodic mode: in the long run a UAV covers at most a fraction C / (C + G)
-  of the time, so F >= ceil(N * (C + G) / C).
+  moves, which needs L <= D_j (the bound-side direct sortie of j,
+  ``direct_cover_slots(j, upper=True)``) for every j; otherwise F >= N + 1.
+  One UAV covers at most cap(L) = max_s min(s*C, L-(s-1)*G) of the L slots, and
+  N*L cover-slots are needed: F >= ceil(N*L / cap(L)).
+* Periodic mode. A successor cycle that covers consumes energy, so by the drain
+  rule it completes a charge: each of its UAVs spends at least G slots per lap
+  not covering, so F >= N + 1, and covers at most a fraction C / (C + G) of the
+  lap, so F >= ceil(N * (C + G) / C). Rows the fleet counts but that never cover
+  only add to F.
 """
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
+from .energy import slots_upper
 from .instance import SlottedInstance
 
 
 def sortie_cover_cap(instance: SlottedInstance) -> int:
-    """C: most covering slots any single sortie can hold."""
+    """C: most covering slots any single sortie can hold within the tolerance
+    (an upper bound on it; 0 when no sortie can cover a slot)."""
     mv = instance.move
     out = float(mv[0, 1:].min())
     back = float(mv[1:, 0].min())
     c_min = float(instance.cover[1:].min())
-    spare = instance.battery - out - back
-    return max(0, math.floor(spare / c_min + 1e-9)) if spare >= 0 else 0
+    return max(0, slots_upper(instance.battery - out - back, c_min, instance.battery))
 
 
 def uav_cover_capacity(slots: int, per_sortie: int, gap: int) -> int:
@@ -51,19 +56,32 @@ def uav_cover_capacity(slots: int, per_sortie: int, gap: int) -> int:
 
 
 def combinatorial_bound(instance: SlottedInstance) -> int | None:
-    """A proven lower bound on the fleet; None when the instance is infeasible
-    by this argument (no sortie can cover a slot)."""
+    """A proven lower bound on the fleet of every schedule the verifier accepts.
+
+    Parameters
+    ----------
+    instance
+        A slotted instance, horizon or periodic mode.
+
+    Returns
+    -------
+    int or None
+        The bound; None when the instance is infeasible by this argument (no
+        sortie can cover a single slot, even within the tolerance).
+    """
     n, tc = instance.subareas, instance.charge_slots
     c_cap = sortie_cover_cap(instance)
     if c_cap < 1:
         return None
     gap = tc + 2
     if instance.mode == "periodic":
-        return max(n + 1, math.ceil(n * (c_cap + gap) / c_cap - 1e-9))
+        return max(n + 1, -(-n * (c_cap + gap) // c_cap))  # integer ceil: no float on the edge
     length = instance.horizon - 1
     bound = n
-    direct = np.array([instance.direct_cover_slots(j) for j in range(1, n + 1)])
-    if length > int(direct.min()):
+    if any(length > instance.direct_cover_slots(j, upper=True) for j in range(1, n + 1)):
         bound = n + 1
     cap = uav_cover_capacity(length, c_cap, gap)
-    return max(bound, math.ceil(n * length / cap - 1e-9))
+    return max(bound, -(-n * length // cap))
+
+
+__all__ = ["combinatorial_bound", "sortie_cover_cap", "uav_cover_capacity"]

@@ -122,10 +122,31 @@ class SlottedInstance:
         off = self.move[~np.eye(self.subareas + 1, dtype=bool)]
         return bool(np.all(c == c[0]) and np.all(off == off[0]))
 
-    def direct_cover_slots(self, j: int) -> int:
-        """D_j: most slots a UAV can cover j on a direct 0->j->0 sortie."""
-        spare = self.battery - self.move[0, j] - self.move[j, 0]
-        return max(-1, math.floor(spare / self.cover[j] + 1e-9)) if spare >= 0 else -1
+    def direct_cover_slots(self, j: int, *, upper: bool = False) -> int:
+        """D_j: covering slots of j on a direct 0->j->0 sortie, within the one
+        energy tolerance ε of SPEC §3 rule 5 (:mod:`uavmilp.energy`).
+
+        Parameters
+        ----------
+        j
+            The subarea, 1..N.
+        upper
+            False (planner side, for heuristics' dwell): never more slots than a
+            schedule can fly (:func:`~uavmilp.energy.slots_safe`). True (bound
+            side): never fewer than a schedule the verifier accepts can hold
+            (:func:`~uavmilp.energy.slots_upper`). They differ only where
+            floating point sits on the knife edge.
+
+        Returns
+        -------
+        int
+            The slot count, or -1 when not even the round trip fits.
+        """
+        from .energy import slots_safe, slots_upper  # energy imports nothing of the package
+
+        spare = self.battery - float(self.move[0, j]) - float(self.move[j, 0])
+        count = (slots_upper if upper else slots_safe)(spare, float(self.cover[j]), self.battery)
+        return max(-1, count)
 
     def with_changes(self, **changes: Any) -> SlottedInstance:
         """A copy with some fields replaced (validated again)."""

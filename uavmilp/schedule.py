@@ -37,6 +37,10 @@ class UavState:
 class Schedule:
     """Actions of M UAVs over S slots.
 
+    The fleet is recomputed from the actions (and, in periodic mode, the initial
+    states and successors) whenever a schedule is built, never taken from whoever
+    made it, as PyVRP's ``Solution`` recomputes its statistics.
+
     Attributes:
         kind: (M, S) action kinds: IDLE, CHARGE, COVER or MOVE.
         src: (M, S) the covered subarea (COVER) or the origin (MOVE); else 0.
@@ -67,26 +71,7 @@ class Schedule:
         object.__setattr__(self, "kind", kind)
         object.__setattr__(self, "src", src)
         object.__setattr__(self, "dst", dst)
-        moves = np.any(kind == MOVE, axis=1)
-        succ = self.successor
-        if self.mode == "periodic" and succ is not None and sorted(succ) == list(range(len(moves))):
-            # A row that idles this period but whose successor chain moves is a
-            # real UAV: count every row of a successor cycle that moves at all.
-            seen = np.zeros(len(moves), dtype=bool)
-            count = 0
-            for r in range(len(moves)):
-                if seen[r]:
-                    continue
-                cycle = []
-                while not seen[r]:
-                    seen[r] = True
-                    cycle.append(r)
-                    r = succ[r]
-                if moves[cycle].any():
-                    count += len(cycle)
-            object.__setattr__(self, "_fleet", count)
-        else:
-            object.__setattr__(self, "_fleet", int(moves.sum()))
+        object.__setattr__(self, "_fleet", int(self.counted_rows().sum()))
 
     @property
     def rows(self) -> int:
@@ -98,16 +83,81 @@ class Schedule:
 
     @property
     def fleet(self) -> int:
-        """Rows that move at least once (SPEC §3 rule 7); in periodic mode every
-        row of a successor cycle in which some row moves (docs/choices.md)."""
+        """The UAVs the schedule uses (SPEC §3 rule 7 and the periodic paragraph).
+
+        Horizon mode: rows that move at least once. Periodic mode: every row of
+        each successor cycle that contains a row ever away from the station (it
+        starts away, covers or moves); if the successors are not a permutation,
+        every row that is ever away (the verifier rejects such input anyway).
+        """
         return self._fleet
 
+    def ever_away(self) -> np.ndarray:
+        """Per row: is the UAV ever away from the station? Periodic mode: it starts
+        away, covers or moves; horizon mode (every row starts at the station): it moves."""
+        moves = np.any(self.kind == MOVE, axis=1)
+        if self.mode != "periodic":
+            return moves
+        away = moves | np.any(self.kind == COVER, axis=1)
+        for m, s in enumerate((self.initial or ())[: self.rows]):
+            away[m] |= s.location != 0
+        return away
+
+    def successor_cycles(self) -> tuple[tuple[int, ...], ...]:
+        """Periodic mode: the cycles of the successor permutation, each listed from
+        its lowest row in successor order; () when the successors are not a
+        permutation of the rows (or in horizon mode)."""
+        succ = self.successor
+        if self.mode != "periodic" or succ is None or sorted(succ) != list(range(self.rows)):
+            return ()
+        seen = [False] * self.rows
+        cycles = []
+        for first in range(self.rows):
+            r, cycle = first, []
+            while not seen[r]:
+                seen[r] = True
+                cycle.append(r)
+                r = succ[r]
+            if cycle:
+                cycles.append(tuple(cycle))
+        return tuple(cycles)
+
+    def counted_rows(self) -> np.ndarray:
+        """Per row: does the fleet count it? (see :attr:`fleet`)"""
+        away = self.ever_away()
+        cycles = self.successor_cycles()
+        if not cycles:
+            return away
+        # A row that idles this period while its successor chain flies is one of
+        # the UAVs taking turns: count whole cycles.
+        counted = np.zeros(self.rows, dtype=bool)
+        for cycle in cycles:
+            idx = list(cycle)
+            counted[idx] = away[idx].any()
+        return counted
+
     def without_unused_rows(self) -> Schedule:
-        """Drop rows that never move (horizon mode only)."""
-        if self.mode != "horizon":
+        """Drop the rows the fleet does not count (periodic mode: whole successor
+        cycles that never leave the station; the successors are renumbered)."""
+        keep = self.counted_rows()
+        if keep.all():
             return self
-        keep = np.any(self.kind == MOVE, axis=1)
-        return Schedule(self.kind[keep], self.src[keep], self.dst[keep], self.instance, self.mode)
+        if self.mode != "periodic":
+            return Schedule(self.kind[keep], self.src[keep], self.dst[keep], self.instance, self.mode)
+        succ, initial = self.successor or (), self.initial or ()
+        if not self.successor_cycles() or len(initial) != self.rows:
+            return self  # malformed periodic data: nothing to renumber, the verifier will say why
+        order = np.nonzero(keep)[0]
+        index = {int(m): i for i, m in enumerate(order)}
+        return Schedule(
+            self.kind[order],
+            self.src[order],
+            self.dst[order],
+            self.instance,
+            self.mode,
+            tuple(initial[m] for m in order),
+            tuple(index[succ[m]] for m in order),
+        )
 
     def action(self, m: int, t: int) -> str:
         return format_action(int(self.kind[m, t]), int(self.src[m, t]), int(self.dst[m, t]))
