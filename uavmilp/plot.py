@@ -37,7 +37,7 @@ from .errors import InputError
 from .instance import SlottedInstance
 from .physical import PhysicalInstance
 from .schedule import CHARGE, COVER, IDLE, MOVE, Schedule
-from .verify import _transition, boundary_states
+from .verify import battery_after_slots
 
 PathLike = str | os.PathLike[str]
 
@@ -585,37 +585,6 @@ def results_figure(df: pd.DataFrame, ax: Axes | None = None, *, title: str | Non
 
 
 # --------------------------------------------------------------------------- schedules
-
-
-def battery_after_slots(instance: SlottedInstance, schedule: Schedule) -> np.ndarray:
-    """Battery of every UAV at the end of every slot, replayed as the verifier does.
-
-    Parameters
-    ----------
-    instance : SlottedInstance
-        The instance the schedule was made for.
-    schedule : Schedule
-        Horizon schedules start full at the station; periodic ones from their
-        ``initial`` states.
-
-    Returns
-    -------
-    numpy.ndarray
-        (rows, slots) battery levels in the instance's energy unit.
-    """
-    if schedule.mode != "periodic" or schedule.initial is None or len(schedule.initial) != schedule.rows:
-        states = boundary_states(instance, schedule)
-        return np.array([s[1] for s in states[1:]], dtype=float).reshape(schedule.slots, schedule.rows).T
-    tc = instance.charge_slots
-    loc = np.array([s.location for s in schedule.initial], dtype=np.int64)
-    bat = np.minimum([s.battery for s in schedule.initial], instance.battery).astype(float)
-    owed = np.array([tc - s.charge_done if s.charge_done is not None else 0 for s in schedule.initial], np.int64)
-    out = np.empty((schedule.rows, schedule.slots))
-    for t in range(schedule.slots):
-        k, a, b = schedule.kind[:, t], schedule.src[:, t].astype(np.int64), schedule.dst[:, t].astype(np.int64)
-        _, loc, bat, owed, _ = _transition(instance, loc, bat, owed, k, a, b)
-        out[:, t] = bat
-    return out
 
 
 def _runs(schedule: Schedule, m: int) -> list[tuple[int, int, int, int]]:

@@ -27,7 +27,7 @@ from .milp.solve import WarmStart, run_milp
 from .progress import Clock, Progress
 from .result import BoundSource, Result, Stats, Status, Termination
 from .schedule import Schedule
-from .verify import verify
+from .verify import Report, verify
 
 EXACT = "milp"
 
@@ -228,25 +228,10 @@ def _proven_infeasible(slot: SlottedInstance) -> str | None:
 
 def _make_result(slot: SlottedInstance, answer: _Answer, clock: Clock) -> Result:
     """The one place a Result is built: verify, combine bounds, apply the status rule."""
-    schedule, report, message = answer.schedule, None, answer.message
     bound, source = _best_bound(slot, answer)
-    uavs: int | None = None
     if answer.infeasible is not None:
-        status, bound, source, message = Status.INFEASIBLE, None, None, message or answer.infeasible
-    elif schedule is None:
-        status = Status.NO_SOLUTION if answer.termination in _NO_SCHEDULE else Status.ERROR
-    else:
-        report = verify(slot, schedule)
-        if not report.ok:
-            rules = ", ".join(sorted(report.by_rule()))
-            status, message = Status.ERROR, f"BUG: the verifier rejects the {answer.method} schedule ({rules})"
-        elif slot.max_uavs is not None and report.fleet > slot.max_uavs:
-            status = Status.NO_SOLUTION
-            message = f"the {answer.method} schedule needs {report.fleet} UAVs, more than max_uavs = {slot.max_uavs}"
-            schedule = None
-        else:
-            uavs = report.fleet
-            status = Status.OPTIMAL if bound is not None and bound >= uavs else Status.FEASIBLE
+        bound, source = None, None
+    status, uavs, schedule, report, message = _judge(slot, answer, bound)
     return Result(
         instance=slot.name,
         method=answer.method,
@@ -263,6 +248,30 @@ def _make_result(slot: SlottedInstance, answer: _Answer, clock: Clock) -> Result
         message=message,
         stats=answer.stats,
     )
+
+
+def _judge(
+    slot: SlottedInstance, answer: _Answer, bound: int | None
+) -> tuple[Status, int | None, Schedule | None, Report | None, str]:
+    """The status rule: (status, verified fleet, schedule, report, message)."""
+    message = answer.message
+    if answer.infeasible is not None:
+        return Status.INFEASIBLE, None, None, None, message or answer.infeasible
+    schedule = answer.schedule
+    if schedule is None:
+        return (Status.NO_SOLUTION if answer.termination in _NO_SCHEDULE else Status.ERROR), None, None, None, message
+    try:
+        report = verify(slot, schedule)
+    except InputError as exc:  # a method made a schedule of the wrong shape: a bug, not bad input
+        return Status.ERROR, None, None, None, f"BUG: the {answer.method} schedule is malformed ({exc})"
+    if not report.ok:
+        rules = ", ".join(sorted(report.by_rule()))
+        return Status.ERROR, None, schedule, report, f"BUG: the verifier rejects the {answer.method} schedule ({rules})"
+    if slot.max_uavs is not None and report.fleet > slot.max_uavs:
+        why = f"the {answer.method} schedule needs {report.fleet} UAVs, more than max_uavs = {slot.max_uavs}"
+        return Status.NO_SOLUTION, None, None, report, why
+    status = Status.OPTIMAL if bound is not None and bound >= report.fleet else Status.FEASIBLE
+    return status, report.fleet, schedule, report, message
 
 
 def _best_bound(slot: SlottedInstance, answer: _Answer) -> tuple[int | None, BoundSource | None]:

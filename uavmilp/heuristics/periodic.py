@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..instance import SlottedInstance
-from ..schedule import MOVE, Schedule, UavState
+from ..schedule import Schedule, UavState
 from ..verify import boundary_states
 from .base import HeuristicFailed
 
@@ -33,9 +33,13 @@ def periodize(
     states = boundary_states(long, sched)
     tc = instance.charge_slots
 
-    def rows_of(k: int) -> list[tuple]:
+    def rows_of(k: int) -> tuple[list[tuple], list[UavState]]:
+        """Each row of period k as a matching key, and its exact state at the period's start.
+
+        Keys round the battery relative to E (to 1e-9 E, within the tolerance), so that float
+        noise does not hide the period; the stated states keep the exact batteries."""
         loc, bat, owed = states[k * p]
-        out = []
+        keys, starts = [], []
         for m in range(sched.rows):
             acts = tuple(
                 zip(
@@ -44,43 +48,22 @@ def periodize(
                     sched.dst[m, k * p : (k + 1) * p].tolist(),
                 )
             )
-            out.append((int(loc[m]), round(float(bat[m]), 9), int(owed[m]), acts))
-        return out
+            keys.append((int(loc[m]), round(float(bat[m]) / e_full, 9), int(owed[m]), acts))
+            starts.append(UavState(int(loc[m]), float(bat[m]), None if owed[m] == 0 else tc - int(owed[m])))
+        return keys, starts
 
+    e_full = instance.battery
     for k in range(warmup_periods, max_periods):
-        this, nxt = rows_of(k), rows_of(k + 1)
+        (this, starts), (nxt, _) = rows_of(k), rows_of(k + 1)
         if sorted(this) != sorted(nxt):
             continue
         free: dict[tuple, list[int]] = {}
         for m, r in enumerate(this):
             free.setdefault(r, []).append(m)
         successor = tuple(free[nxt[m]].pop() for m in range(sched.rows))
-        keep = [m for m in range(sched.rows) if this[m][3] and any(a[0] == MOVE for a in this[m][3])]
-        # Rows that idle at the station in both periods are unused UAVs: drop them.
-        used = set(keep)
-        for m in range(sched.rows):
-            if m in used:
-                continue
-            chain, row = [m], successor[m]
-            while row != m:
-                chain.append(row)
-                row = successor[row]
-            if any(c in used for c in chain):
-                used.add(m)
-        order = sorted(used)
-        index = {m: i for i, m in enumerate(order)}
-        initial = []
-        for m in order:
-            loc, bat, owed = this[m][:3]
-            initial.append(UavState(loc, bat, None if owed == 0 else tc - owed))
         sl = slice(k * p, (k + 1) * p)
-        return Schedule(
-            sched.kind[order, sl],
-            sched.src[order, sl],
-            sched.dst[order, sl],
-            instance.name,
-            "periodic",
-            tuple(initial),
-            tuple(index[successor[m]] for m in order),
+        whole = Schedule(
+            sched.kind[:, sl], sched.src[:, sl], sched.dst[:, sl], instance.name, "periodic", tuple(starts), successor
         )
+        return whole.without_unused_rows()  # successor cycles that never leave the station are no UAVs
     raise HeuristicFailed(f"the pattern did not become {p}-periodic within {max_periods} periods")

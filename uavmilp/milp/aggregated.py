@@ -209,10 +209,11 @@ class Aggregated:
         matrix = matrix_from_network(net, spec.fleet_bound, spec.max_fleet)
 
         def start(schedule: Any) -> np.ndarray | None:
+            schedule = schedule.without_unused_rows()
             flow = schedule_flow(net, schedule)
             if flow is None:
                 return None
-            x = np.append(flow, float(schedule.rows if net.periodic else schedule.fleet))
+            x = np.append(flow, float(schedule.fleet))
             return x if matrix.is_feasible(x) else None
 
         def decode(x: np.ndarray) -> Any:

@@ -457,7 +457,7 @@ def decompose(net: Network, flow: np.ndarray) -> Schedule:
         loc, bat, owed = net.states[int(net.node_state[v])]
         done = None if owed == 0 else inst.charge_slots - owed
         initial.append(UavState(int(loc), _battery_for_file(net, bat), done))
-    return Schedule(kind, src, dst, inst.name, "periodic", tuple(initial), tuple(successor))
+    return Schedule(kind, src, dst, inst.name, "periodic", tuple(initial), tuple(successor)).without_unused_rows()
 
 
 def _battery_for_file(net: Network, b: float) -> float:
