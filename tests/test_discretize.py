@@ -6,7 +6,9 @@ import math
 import pytest
 
 from uavmilp import InputError, discretize, read_instance
-from uavmilp.discretize import distances_m, slots_for
+from uavmilp.discretize import check_physical_size, distances_m, slots_for
+from uavmilp.limits import DEFAULT_LIMITS
+from uavmilp.physical import Radio
 
 
 def test_paper_instance_discretizes_conservatively(paper_path):
@@ -47,3 +49,33 @@ def test_periodic_physical_gives_period(paper_path):
     phys = dataclasses.replace(read_instance(paper_path), mode="periodic", duration_min=60.0)
     inst = discretize(phys)
     assert inst.mode == "periodic" and inst.horizon == 24
+
+
+def test_limits_refuse_before_the_distance_matrix_is_built(paper_path):
+    phys = read_instance(paper_path)
+    many = dataclasses.replace(phys, centres_m=((10.0, 10.0),) * 3000)
+    with pytest.raises(InputError) as err:
+        discretize(many, DEFAULT_LIMITS)
+    assert err.value.field == "subareas_m" and err.value.value == 3000
+    long = dataclasses.replace(phys, duration_min=1e6)
+    with pytest.raises(InputError) as err:
+        discretize(long, DEFAULT_LIMITS)
+    assert err.value.field == "duration_min" and err.value.value == 1e6
+    assert discretize(long).horizon == 400_001  # without limits only the hard ones apply
+
+
+def test_derived_values_out_of_range_say_where_they_come_from(paper_path):
+    phys = read_instance(paper_path)
+    loud = dataclasses.replace(
+        phys, radio=Radio(received_power_dbm=100, carrier_hz=1e12, xi_los_db=200, xi_nlos_db=200)
+    )
+    with pytest.raises(InputError) as err:
+        discretize(loud)
+    assert err.value.field.startswith("cover_energy") and "derived from the physical fields" in err.value.field
+
+
+def test_physical_size_check(paper_path, data_dir):
+    est = check_physical_size(read_instance(paper_path), DEFAULT_LIMITS)
+    assert est is not None and est.subareas == 16 and est.run_slots == 194
+    # cannot be discretized at all: that error is the methods' to report, not the guard's
+    assert check_physical_size(read_instance(data_dir / "bad-physical-slow-move.json"), DEFAULT_LIMITS) is None

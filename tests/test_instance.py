@@ -3,9 +3,12 @@ from __future__ import annotations
 import json
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from uavmilp import InputError, SlottedInstance, instance_from_dict, read_instance, uniform_instance
+from uavmilp import InputError, SlottedInstance, discretize, instance_from_dict, read_instance, solve, uniform_instance
 from uavmilp.io import parse_instance
+from uavmilp.limits import DEFAULT_LIMITS, Limits, check_size, estimate_size
 
 # One bad file per flaw, and the field its error must name.
 BAD_FILES = {
@@ -69,3 +72,152 @@ def test_validation_at_construction():
         SlottedInstance(1, 5, 3.0, (0.0, 1.0), ((0.0,),), 0)
     with pytest.raises(InputError, match="max_uavs"):
         uniform_instance(1, 5, 3).with_changes(max_uavs=0)
+
+
+# -- hostile values and the size guard (docs/limits.md) ----------------------------
+
+GOOD = {
+    "format": "uavmilp-instance/1",
+    "name": "tiny",
+    "subareas": 2,
+    "horizon": 6,
+    "battery": 5,
+    "cover_energy": 1,
+    "move_energy": 1,
+    "charge_slots": 1,
+}
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"horizon": 5.0}, "horizon"),
+        ({"subareas": True}, "subareas"),
+        ({"charge_slots": False}, "charge_slots"),
+        ({"max_uavs": 3.0}, "max_uavs"),
+        ({"max_uavs": 2**31}, "max_uavs"),
+        ({"horizon": 10**30}, "horizon"),
+        ({"battery": True}, "battery"),
+        ({"battery": 10**400}, "battery"),
+        ({"battery": 1e16}, "battery"),
+        ({"battery": 1e-10}, "battery"),
+        ({"cover_energy": [1, True]}, "cover_energy[2]"),
+        ({"cover_energy": [1, "2"]}, "cover_energy[2]"),
+        ({"cover_energy": [10**400, 1]}, "cover_energy[1]"),
+        ({"cover_energy": [1, 1e-10]}, "cover_energy[2]"),
+        ({"cover_energy": 1e-300}, "cover_energy[1]"),
+        ({"move_energy": [[0, 1, 1], [1, 0, None], [1, 1, 0]]}, "move_energy[1][2]"),
+        ({"move_energy": [[0, 1, 1], [1, 0, 1e20], [1, 1, 0]]}, "move_energy[1][2]"),
+        ({"move_energy": [[0, 1, 1], [1, 0, 1e-12], [1, 1, 0]]}, "move_energy[1][2]"),
+        ({"move_energy": 10**400}, "move_energy"),
+        ({"mode": ["horizon"]}, "mode"),
+        ({"name": ""}, "name"),
+        ({"name": "\ud800"}, "name"),
+        ({"name": "a\x00b"}, "name"),
+        ({"battery": 1e12, "cover_energy": 1e-6}, "battery"),  # 1e18 slots on one charge
+    ],
+)
+def test_hostile_values_name_their_field(change, field):
+    with pytest.raises(InputError) as err:
+        instance_from_dict(GOOD | change)
+    assert err.value.field == field
+
+
+def test_ints_are_accepted_where_numbers_are_and_zero_moves_too():
+    inst = instance_from_dict(GOOD | {"battery": 5, "move_energy": [[0, 0, 1], [0.0, 0, 2], [1, 2, 0]]})
+    assert inst.battery == 5.0 and inst.move[0, 1] == 0.0 and inst.move[1, 2] == 2.0
+
+
+def test_limits_must_be_positive_integers():
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(InputError, match=r"limits\.max_cells"):
+            Limits(max_cells=bad)
+
+
+def test_size_guard_refuses_before_building_and_can_be_raised():
+    long = GOOD | {"horizon": 300_000}
+    with pytest.raises(InputError) as err:
+        instance_from_dict(long)
+    assert err.value.field == "horizon" and "Limits.max_slots" in err.value.why and "300,001 slots" in err.value.why
+    assert instance_from_dict(long, Limits(max_slots=400_000)).horizon == 300_000
+    with pytest.raises(InputError) as err:
+        instance_from_dict(GOOD | {"subareas": 2001})  # refused before the 2002 x 2002 matrix exists
+    assert err.value.field == "subareas" and "Limits.max_subareas" in err.value.why
+    with pytest.raises(InputError) as err:
+        instance_from_dict(GOOD | {"horizon": 8, "charge_slots": 10**9})
+    assert err.value.field == "charge_slots"
+
+
+def test_periodic_instances_count_fourteen_periods():
+    p = GOOD | {"mode": "periodic", "horizon": 15_000}  # 210,002 slots simulated
+    with pytest.raises(InputError, match="14 periods") as err:
+        instance_from_dict(p)
+    assert err.value.field == "horizon"
+    assert instance_from_dict(GOOD | {"horizon": 15_000}).horizon == 15_000  # horizon mode: 15,001 slots
+
+
+def test_estimate_bounds_the_rows_the_heuristics_use():
+    inst = uniform_instance(2, 200, 10, 1, 1, 50)
+    est = estimate_size(inst)
+    # D = 10 - 2 = 8 slots per sortie: 1 + ceil(52 / 8) = 8 rows per subarea
+    assert est.rows == 16 and est.cells == 16 * 201 and est.timeline_slots == 251
+    for method in ("sm", "cle", "spares"):
+        assert solve(inst, method).schedule.rows <= est.rows
+
+
+def test_cells_guard_names_the_horizon_or_the_battery():
+    wide = GOOD | {"subareas": 2000, "horizon": 100_000, "battery": 3, "charge_slots": 0}
+    with pytest.raises(InputError) as err:
+        instance_from_dict(wide)
+    assert err.value.field == "horizon" and "Limits.max_cells" in err.value.why
+    table = GOOD | {"battery": 1e6, "cover_energy": [1, 2], "horizon": 1000}
+    with pytest.raises(InputError) as err:
+        instance_from_dict(table)
+    assert err.value.field == "battery" and "spares heuristic" in err.value.why
+    assert instance_from_dict(GOOD | {"battery": 1e6, "horizon": 1000}).battery == 1e6  # equal dwells: no table
+    roomy = Limits(max_cells=2 * 10**9)
+    assert check_size(instance_from_dict(table, roomy), roomy).cells > 10**9
+
+
+def test_api_instances_meet_the_hard_limits():
+    with pytest.raises(InputError, match="battery"):
+        uniform_instance(1, 5, 1e300)
+    with pytest.raises(InputError, match="cover_energy"):
+        uniform_instance(1, 5, 3, cover_energy=10**400)
+    with pytest.raises(InputError, match="horizon"):
+        uniform_instance(1, 2**31, 3)
+    # the policy guard does not apply to instances built in Python
+    assert uniform_instance(1, 10**6, 3).horizon == 10**6
+
+
+_JUNK = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**40), 10**40),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=4),
+    st.lists(st.integers(-3, 3), max_size=4),
+    st.lists(st.lists(st.floats(-1, 3), max_size=4), max_size=4),
+    st.dictionaries(st.text(max_size=2), st.integers(), max_size=2),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from([*sorted(GOOD), "mode", "max_uavs"]), _JUNK)
+def test_any_value_is_accepted_or_refused_cleanly(key, value):
+    """Parsing never raises anything but InputError, whatever a field holds."""
+    try:
+        inst = instance_from_dict(GOOD | {key: value})
+    except InputError as exc:
+        assert exc.field.split("[")[0] in (key, "battery")
+        return
+    assert estimate_size(inst).cells <= DEFAULT_LIMITS.max_cells
+
+
+def test_every_shipped_instance_is_within_the_default_limits(data_dir, paper_path):
+    files = sorted(paper_path.parent.glob("**/*.json")) + sorted(data_dir.glob("good-*.json"))
+    assert len(files) >= 17
+    for path in files:
+        inst = read_instance(path)
+        slotted = inst if isinstance(inst, SlottedInstance) else discretize(inst)
+        assert check_size(slotted).cells <= DEFAULT_LIMITS.max_cells

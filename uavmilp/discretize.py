@@ -20,9 +20,12 @@ import numpy as np
 
 from .errors import InputError
 from .instance import SlottedInstance
-from .physical import PhysicalInstance
+from .limits import Limits, SizeEstimate, check_shape, check_size
+from .physical import PhysicalInstance, slots_for, slotted_horizon, slotted_renames
 
 ENERGY_STEP_WH = 1e-6
+
+__all__ = ["ENERGY_STEP_WH", "check_physical_size", "discretize", "distances_m", "slots_for"]
 
 
 def distances_m(physical: PhysicalInstance) -> np.ndarray:
@@ -31,13 +34,36 @@ def distances_m(physical: PhysicalInstance) -> np.ndarray:
     return np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
 
 
-def slots_for(minutes: float, slot_min: float) -> int:
-    """Whole slots covering ``minutes`` (rounded up, with a float guard)."""
-    return max(0, math.ceil(minutes / slot_min - 1e-9))
+def discretize(physical: PhysicalInstance, limits: Limits | None = None) -> SlottedInstance:
+    """Turn a physical instance into a conservative slotted one.
 
+    Parameters
+    ----------
+    physical
+        A validated physical instance.
+    limits
+        When given, the size guard runs with these policy limits: its shape
+        part before the (N+1)x(N+1) matrices are built, the whole guard on the
+        result. Without it only the hard limits apply (for callers that build
+        large instances on purpose, such as the benchmarks).
 
-def discretize(physical: PhysicalInstance) -> SlottedInstance:
-    """Turn a physical instance into a conservative slotted one."""
+    Returns
+    -------
+    SlottedInstance
+        The slotted instance.
+
+    Raises
+    ------
+    InputError
+        When a move takes longer than a slot, a derived energy is out of range,
+        or the instance exceeds ``limits``; fields are named as the physical
+        file names them.
+    """
+    renames = slotted_renames(physical)
+    horizon = slotted_horizon(physical.duration_min, physical.slot_min, physical.mode)
+    charge_slots = slots_for(physical.charge_min, physical.slot_min)
+    if limits is not None:
+        check_shape(physical.subareas, horizon, charge_slots, physical.mode, limits, renames)
     slot_s = physical.slot_min * 60.0
     dist = distances_m(physical)
     fly_s = dist / physical.speed_m_s
@@ -53,19 +79,53 @@ def discretize(physical: PhysicalInstance) -> SlottedInstance:
     move_wh = (physical.travel_power_w * fly_s + physical.cover_power_w * (slot_s - fly_s)) / 3600.0
     np.fill_diagonal(move_wh, 0.0)
     cover_wh = physical.cover_power_w * slot_s / 3600.0
-    coverage_slots = slots_for(physical.duration_min, physical.slot_min)
-    horizon = coverage_slots + 1 if physical.mode == "horizon" else max(2, coverage_slots)
     n = physical.subareas
-    return SlottedInstance(
-        subareas=n,
-        horizon=max(2, horizon),
-        battery=_down(physical.battery_wh),
-        cover_energy=np.full(n + 1, _up(cover_wh)),
-        move_energy=np.round(np.ceil(move_wh / ENERGY_STEP_WH) * ENERGY_STEP_WH, 6),
-        charge_slots=slots_for(physical.charge_min, physical.slot_min),
-        mode="horizon" if physical.mode == "horizon" else "periodic",
-        name=physical.name,
-    )
+    try:
+        inst = SlottedInstance(
+            subareas=n,
+            horizon=horizon,
+            battery=_down(physical.battery_wh),
+            cover_energy=np.full(n + 1, _up(cover_wh)),
+            move_energy=np.round(np.ceil(move_wh / ENERGY_STEP_WH) * ENERGY_STEP_WH, 6),
+            charge_slots=charge_slots,
+            mode="horizon" if physical.mode == "horizon" else "periodic",
+            name=physical.name,
+        )
+    except InputError as exc:  # say which physical field the derived value comes from
+        field, value = renames.get(exc.field, (f"{exc.field} (derived from the physical fields)", exc.value))
+        raise InputError(field, value, exc.why) from None
+    if limits is not None:
+        check_size(inst, limits, renames)
+    return inst
+
+
+def check_physical_size(physical: PhysicalInstance, limits: Limits) -> SizeEstimate | None:
+    """The whole size guard on a physical instance, naming its own fields.
+
+    Parameters
+    ----------
+    physical
+        A validated physical instance (its subarea count and slots already
+        checked by `uavmilp.physical.physical_from_dict`).
+    limits
+        The policy limits.
+
+    Returns
+    -------
+    SizeEstimate or None
+        The estimate; None when the instance cannot be discretized at all
+        (a move longer than a slot ...): that error is the methods' to report.
+
+    Raises
+    ------
+    InputError
+        When the instance exceeds ``limits``.
+    """
+    try:
+        inst = discretize(physical)
+    except InputError:
+        return None
+    return check_size(inst, limits, slotted_renames(physical))
 
 
 def _up(wh: float) -> float:

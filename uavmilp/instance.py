@@ -14,6 +14,18 @@ from typing import Any, Literal
 import numpy as np
 
 from .errors import InputError
+from .limits import (
+    DEFAULT_LIMITS,
+    ENERGY_MAX,
+    ENERGY_MIN,
+    MAX_COVER_SLOTS,
+    Limits,
+    check_int,
+    check_real,
+    check_shape,
+    check_size,
+    check_text,
+)
 
 INSTANCE_FORMAT = "uavmilp-instance/1"
 Mode = Literal["horizon", "periodic"]
@@ -53,21 +65,20 @@ class SlottedInstance:
     name: str = "unnamed"
 
     def __post_init__(self) -> None:
+        # Hard limits only (docs/limits.md); the policy size guard runs in the parsers.
         n = self.subareas
         _check_int("subareas", n, minimum=1)
         _check_int("horizon", self.horizon, minimum=2)
         _check_number("battery", self.battery)
         if self.battery <= 0:
             raise InputError("battery", self.battery, "must be > 0")
+        check_real("battery", self.battery, ENERGY_MIN, ENERGY_MAX)
         _check_int("charge_slots", self.charge_slots, minimum=0)
-        if self.mode not in ("horizon", "periodic"):
+        if not isinstance(self.mode, str) or self.mode not in ("horizon", "periodic"):
             raise InputError("mode", self.mode, 'must be "horizon" or "periodic"')
         if self.max_uavs is not None:
             _check_int("max_uavs", self.max_uavs, minimum=1)
-        try:
-            cover = np.array(self.cover_energy, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise InputError("cover_energy", self.cover_energy, "must be numbers") from None
+        cover = _float_array("cover_energy", self.cover_energy, "must be numbers").reshape(-1)
         if cover.shape != (n + 1,):
             raise InputError("cover_energy", self.cover_energy, f"needs {n + 1} entries (index 0 unused)")
         cover[0] = 0.0
@@ -75,14 +86,23 @@ class SlottedInstance:
         if (cover[1:] <= 0).any():
             j = int(np.argmax(cover[1:] <= 0)) + 1
             raise InputError(f"cover_energy[{j}]", float(cover[j]), "must be > 0")
-        try:
-            move = np.array(self.move_energy, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError("move_energy", self.move_energy, f"must be {n + 1}x{n + 1} numbers") from None
+        _check_range("cover_energy", cover[1:], offset=1)
+        move = _float_array("move_energy", self.move_energy, f"must be {n + 1}x{n + 1} numbers")
         if move.shape != (n + 1, n + 1):
             raise InputError("move_energy", self.move_energy, f"must be {n + 1}x{n + 1}")
         np.fill_diagonal(move, 0.0)
         _check_array("move_energy", move)
+        _check_range("move_energy", move)
+        # Slot counts such as floor(E / c_j) must be exact integers in float64.
+        j = int(np.argmin(cover[1:])) + 1
+        if self.battery / cover[j] > MAX_COVER_SLOTS:
+            raise InputError(
+                "battery",
+                self.battery,
+                f"one charge would cover {self.battery / cover[j]:.3g} slots of subarea {j} "
+                f"(cover_energy[{j}] = {cover[j]:g}); at most {MAX_COVER_SLOTS:g}, "
+                "or slot counts are no longer exact",
+            )
         cover.setflags(write=False)
         move.setflags(write=False)
         object.__setattr__(self, "cover_energy", cover)
@@ -175,15 +195,35 @@ def uniform_instance(
     mode: Mode = "horizon",
     name: str | None = None,
 ) -> SlottedInstance:
-    """A slotted instance where every cover and every move costs the same."""
+    """A slotted instance where every cover and every move costs the same.
+
+    Parameters
+    ----------
+    subareas, horizon, battery, cover_energy, move_energy, charge_slots, mode
+        The SPEC §2 fields, with scalar energies.
+    name
+        The name; by default one that spells out the parameters.
+
+    Returns
+    -------
+    SlottedInstance
+        The validated instance (hard limits only; no size guard).
+
+    Raises
+    ------
+    InputError
+        Naming the first flawed field.
+    """
     n = subareas
     _check_int("subareas", n, minimum=1)
+    _check_number("cover_energy", cover_energy)
+    _check_number("move_energy", move_energy)
     return SlottedInstance(
         subareas=n,
         horizon=horizon,
         battery=battery,
-        cover_energy=(0.0,) + (float(cover_energy),) * n,
-        move_energy=tuple(tuple(0.0 if i == j else float(move_energy) for j in range(n + 1)) for i in range(n + 1)),
+        cover_energy=np.full(n + 1, float(cover_energy)),  # index 0 and the diagonal are zeroed on validation
+        move_energy=np.full((n + 1, n + 1), float(move_energy)),
         charge_slots=charge_slots,
         mode=mode,
         name=name
@@ -191,8 +231,31 @@ def uniform_instance(
     )
 
 
-def instance_from_dict(data: Any) -> SlottedInstance:
-    """Parse the SPEC §2 JSON mapping; every flaw names its field and value."""
+def instance_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> SlottedInstance:
+    """Parse the SPEC §2 JSON mapping; every flaw names its field and value.
+
+    Integers are checked first and the size guard's shape part runs before the
+    move matrix is built, so a 200-byte file cannot make the parser allocate
+    gigabytes; the whole guard (`uavmilp.limits.check_size`) runs on the result.
+
+    Parameters
+    ----------
+    data
+        The mapping, as parsed from JSON.
+    limits
+        Policy limits of the size guard (docs/limits.md).
+
+    Returns
+    -------
+    SlottedInstance
+        The validated instance.
+
+    Raises
+    ------
+    InputError
+        Naming the first flawed field and its value, or the field to change
+        when the instance exceeds ``limits``.
+    """
     if not isinstance(data, dict):
         raise InputError("instance", data, "must be a JSON object")
     unknown = sorted(set(data) - set(_REQUIRED) - set(_OPTIONAL))
@@ -203,60 +266,78 @@ def instance_from_dict(data: Any) -> SlottedInstance:
             raise InputError(key, None, "required key is missing")
     if data["format"] != INSTANCE_FORMAT:
         raise InputError("format", data["format"], f'must be "{INSTANCE_FORMAT}"')
-    n = data["subareas"]
-    _check_int("subareas", n, minimum=1)
+    n = _check_int("subareas", data["subareas"], minimum=1)
+    horizon = _check_int("horizon", data["horizon"], minimum=2)
+    charge_slots = _check_int("charge_slots", data["charge_slots"], minimum=0)
+    mode = data.get("mode", "horizon")
+    if not isinstance(mode, str) or mode not in ("horizon", "periodic"):
+        raise InputError("mode", mode, 'must be "horizon" or "periodic"')
+    max_uavs = data.get("max_uavs")
+    if max_uavs is not None:
+        _check_int("max_uavs", max_uavs, minimum=1)
+    battery = data["battery"]
+    _check_number("battery", battery)
+    name = check_text("name", data.get("name", "unnamed"))
+    check_shape(n, horizon, charge_slots, mode, limits)  # before anything of size N^2 or T exists
     cover = data["cover_energy"]
     if isinstance(cover, list):
         if len(cover) != n:
             raise InputError("cover_energy", cover, f"a list needs {n} entries, one per subarea")
-        for j, v in enumerate(cover, start=1):
-            _check_number(f"cover_energy[{j}]", v)
-        cover_t = (0.0, *tuple(float(v) for v in cover))
+        cover_a = np.concatenate(([0.0], _numbers("cover_energy", cover, start=1)))
     else:
         _check_number("cover_energy", cover)
-        cover_t = (0.0,) + (float(cover),) * n
+        cover_a = np.full(n + 1, float(cover))
     move = data["move_energy"]
     if isinstance(move, list):
         if len(move) != n + 1 or not all(isinstance(r, list) and len(r) == n + 1 for r in move):
             raise InputError("move_energy", move, f"a matrix must be {n + 1}x{n + 1} (station and {n} subareas)")
-        for i, row in enumerate(move):
-            for j, v in enumerate(row):
-                _check_number(f"move_energy[{i}][{j}]", v)
-        move_t = tuple(tuple(float(v) for v in row) for row in move)
+        move_a = np.array([_numbers(f"move_energy[{i}]", row) for i, row in enumerate(move)])
     else:
         _check_number("move_energy", move)
-        move_t = tuple(tuple(0.0 if i == j else float(move) for j in range(n + 1)) for i in range(n + 1))
-    name = data.get("name", "unnamed")
-    if not isinstance(name, str) or not name:
-        raise InputError("name", name, "must be a non-empty string")
-    _check_number("battery", data["battery"])
-    return SlottedInstance(
+        move_a = np.full((n + 1, n + 1), float(move))
+    inst = SlottedInstance(
         subareas=n,
-        horizon=data["horizon"],
-        battery=float(data["battery"]),
-        cover_energy=cover_t,
-        move_energy=move_t,
-        charge_slots=data["charge_slots"],
-        mode=data.get("mode", "horizon"),
-        max_uavs=data.get("max_uavs"),
+        horizon=horizon,
+        battery=float(battery),
+        cover_energy=cover_a,
+        move_energy=move_a,
+        charge_slots=charge_slots,
+        mode=mode,  # type: ignore[arg-type]
+        max_uavs=max_uavs,
         name=name,
     )
+    check_size(inst, limits)
+    return inst
 
 
-def _check_int(name: str, value: Any, minimum: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise InputError(name, value, "must be an integer")
-    if value < minimum:
-        raise InputError(name, value, f"must be >= {minimum}")
+def _check_int(name: str, value: Any, minimum: int) -> int:
+    return check_int(name, value, minimum)
 
 
 def _check_number(name: str, value: Any) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(name, value, "must be a number")
-    if not math.isfinite(value):
-        raise InputError(name, value, "must be finite")
-    if value < 0:
-        raise InputError(name, value, "must be >= 0")
+    """A finite number >= 0 and <= ENERGY_MAX (its lower range is checked on the array)."""
+    check_real(name, value, 0.0, ENERGY_MAX)
+
+
+def _numbers(name: str, values: list[Any], start: int = 0) -> np.ndarray:
+    """A JSON list of numbers as a float array; names the first entry that is no number.
+
+    The common entries (a float, a small int) take the fast path; anything
+    else goes through the full check, which raises for it.
+    """
+    for k, v in enumerate(values):
+        t = type(v)
+        if t is float or (t is int and -ENERGY_MAX <= v <= ENERGY_MAX):
+            continue
+        _check_number(f"{name}[{k + start}]", v)
+    return np.array(values, dtype=float)
+
+
+def _float_array(name: str, values: Any, why: str) -> np.ndarray:
+    try:
+        return np.array(values, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(name, values, why) from None
 
 
 def _check_array(name: str, values: np.ndarray, offset: int = 0) -> None:
@@ -267,6 +348,17 @@ def _check_array(name: str, values: np.ndarray, offset: int = 0) -> None:
         where = "".join(f"[{i + offset}]" for i in idx)
         v = float(values[idx])
         raise InputError(f"{name}{where}", v, "must be finite" if not np.isfinite(v) else "must be >= 0")
+
+
+def _check_range(name: str, values: np.ndarray, offset: int = 0) -> None:
+    """Energies are 0 or within [ENERGY_MIN, ENERGY_MAX] (docs/limits.md)."""
+    bad = (values > ENERGY_MAX) | ((values > 0) & (values < ENERGY_MIN))
+    if bad.any():
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        where = "".join(f"[{i + offset}]" for i in idx)
+        raise InputError(
+            f"{name}{where}", float(values[idx]), f"must be 0 or between {ENERGY_MIN:g} and {ENERGY_MAX:g}"
+        )
 
 
 def _num(v: Any) -> Any:

@@ -7,6 +7,7 @@ field, its unit and the source of its default.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,8 +15,39 @@ import numpy as np
 
 from . import power
 from .errors import InputError
+from .limits import DEFAULT_LIMITS, MAX_INDEX, Limits, check_int, check_real, check_shape, check_text
 
 PHYSICAL_FORMAT = "uavmilp-physical/1"
+
+# Sane ranges (inclusive) of every physical number, in the unit its name says.
+# They are generous physically and keep every power, energy and slot count the
+# models derive finite and far from float64 overflow (docs/limits.md).
+RANGES: dict[str, tuple[float, float]] = {
+    "battery_wh": (1e-3, 1e9),
+    "vehicle_mass_kg": (1e-6, 1e6),
+    "payload_mass_kg": (0.0, 1e6),
+    "electronics_power_w": (0.0, 1e9),
+    "speed_m_s": (1e-6, 1e4),
+    "rotor_area_m2": (1e-6, 1e4),
+    "air_density_kg_m3": (1e-6, 1e4),
+    "efficiency": (1e-6, 1.0),
+    "lift_to_drag": (1e-6, 1e6),
+    "slot_min": (1e-6, 1e6),
+    "charge_min": (0.0, 1e9),
+    "duration_min": (1e-6, 1e9),
+    "cell_radius_m": (0.0, 1e7),
+}
+RADIO_RANGES: dict[str, tuple[float, float]] = {
+    "altitude_m": (1e-3, 1e5),  # > 0: at zero altitude and radius the path loss is log(0)
+    "carrier_hz": (1e3, 1e12),
+    "received_power_dbm": (-200.0, 100.0),
+    "alpha": (0.0, 100.0),  # with beta <= 5, exp(beta * alpha) stays finite
+    "beta": (0.0, 5.0),
+    "xi_los_db": (0.0, 200.0),
+    "xi_nlos_db": (0.0, 200.0),
+}
+COORDINATE_MAX_M = 1e7
+"""Largest |x| or |y| of a point, in metres (Earth scale)."""
 
 
 @dataclass(frozen=True)
@@ -29,6 +61,10 @@ class Radio:
     beta: float = 0.16
     xi_los_db: float = 1.0
     xi_nlos_db: float = 20.0
+
+    def __post_init__(self) -> None:
+        for key, (lo, hi) in RADIO_RANGES.items():
+            check_real(f"radio.{key}", getattr(self, key), lo, hi)
 
 
 @dataclass(frozen=True)
@@ -60,30 +96,13 @@ class PhysicalInstance:
     def __post_init__(self) -> None:
         if not self.centres_m:
             raise InputError("subareas", self.centres_m, "needs at least one subarea")
-        positive = {
-            "battery_wh": self.battery_wh,
-            "vehicle_mass_kg": self.vehicle_mass_kg,
-            "speed_m_s": self.speed_m_s,
-            "rotor_area_m2": self.rotor_area_m2,
-            "air_density_kg_m3": self.air_density_kg_m3,
-            "efficiency": self.efficiency,
-            "lift_to_drag": self.lift_to_drag,
-            "slot_min": self.slot_min,
-            "duration_min": self.duration_min,
-        }
-        for key, v in positive.items():
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise InputError(key, v, "must be a finite number > 0")
-        for key, v in {
-            "payload_mass_kg": self.payload_mass_kg,
-            "electronics_power_w": self.electronics_power_w,
-            "charge_min": self.charge_min,
-            "cell_radius_m": self.cell_radius_m,
-        }.items():
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise InputError(key, v, "must be a finite number >= 0")
-        if self.efficiency > 1:
-            raise InputError("efficiency", self.efficiency, "must be <= 1")
+        for key, (lo, hi) in RANGES.items():
+            check_real(key, getattr(self, key), lo, hi)
+        _check_point("station_m", self.station_m)
+        if len(self.centres_m) > MAX_INDEX:
+            raise InputError("subareas", len(self.centres_m), f"must be <= {MAX_INDEX}")
+        for i, c in enumerate(self.centres_m):
+            _check_point(f"subareas_m[{i}]", c)
         if self.mode not in ("horizon", "periodic"):
             raise InputError("mode", self.mode, 'must be "horizon" or "periodic"')
 
@@ -150,13 +169,111 @@ _FIELDS = {*_REQUIRED, "name", "grid", "subareas_m", "air_density_kg_m3", "lift_
 
 
 def grid_centres_m(rows: int, cols: int, width_m: float, height_m: float) -> tuple[tuple[float, float], ...]:
-    """Centres of a rows x cols grid over [0, width] x [0, height], row by row."""
+    """Centres of a rows x cols grid over [0, width] x [0, height], row by row.
+
+    Parameters
+    ----------
+    rows, cols
+        The grid's shape.
+    width_m, height_m
+        The area's size in metres.
+
+    Returns
+    -------
+    tuple of (float, float)
+        The rows x cols centres, row by row.
+    """
     dx, dy = width_m / cols, height_m / rows
     return tuple(((c + 0.5) * dx, (r + 0.5) * dy) for r in range(rows) for c in range(cols))
 
 
-def physical_from_dict(data: Any) -> PhysicalInstance:
-    """Parse a ``uavmilp-physical/1`` mapping; every flaw names its field."""
+def slots_for(minutes: float, slot_min: float) -> int:
+    """Whole slots covering ``minutes`` (rounded up, with a float guard).
+
+    Parameters
+    ----------
+    minutes, slot_min
+        A duration and the slot length, in minutes.
+
+    Returns
+    -------
+    int
+        The least number of whole slots that last ``minutes``, at least 0.
+    """
+    return max(0, math.ceil(minutes / slot_min - 1e-9))
+
+
+def slotted_horizon(duration_min: float, slot_min: float, mode: str) -> int:
+    """The slotted T (horizon mode: coverage slots 1..T-1 span the duration) or P.
+
+    Parameters
+    ----------
+    duration_min, slot_min
+        The coverage duration (or period) and the slot length, in minutes.
+    mode
+        ``"horizon"`` or ``"periodic"``.
+
+    Returns
+    -------
+    int
+        The horizon T or the period P, at least 2.
+    """
+    coverage_slots = slots_for(duration_min, slot_min)
+    return max(2, coverage_slots + 1 if mode == "horizon" else coverage_slots)
+
+
+def slotted_renames(source: PhysicalInstance | Mapping[str, Any]) -> dict[str, tuple[str, Any]]:
+    """What a physical file calls the slotted fields, with its values, for the size guard's errors.
+
+    Parameters
+    ----------
+    source
+        The instance, or the physical values parsed so far (by field name).
+
+    Returns
+    -------
+    dict
+        Slotted field -> (physical field, its value), for the fields ``source`` has.
+    """
+    if isinstance(source, PhysicalInstance):
+        source = {
+            "duration_min": source.duration_min,
+            "charge_min": source.charge_min,
+            "battery_wh": source.battery_wh,
+            "subareas_m": source.subareas,
+        }
+    fields = {"horizon": "duration_min", "charge_slots": "charge_min", "battery": "battery_wh"}
+    out = {slotted: (name, source[name]) for slotted, name in fields.items() if name in source}
+    if "subareas_m" in source:
+        out["subareas"] = ("subareas_m", source["subareas_m"])
+    return out
+
+
+def physical_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> PhysicalInstance:
+    """Parse a ``uavmilp-physical/1`` mapping; every flaw names its field.
+
+    Every number is checked for its type and its range (`RANGES`,
+    `RADIO_RANGES`) before it is used, and the subarea count and the slots the
+    instance will need are checked against ``limits`` before the subarea
+    centres are built.
+
+    Parameters
+    ----------
+    data
+        The mapping, as parsed from JSON.
+    limits
+        Policy limits of the size guard (docs/limits.md).
+
+    Returns
+    -------
+    PhysicalInstance
+        The validated instance.
+
+    Raises
+    ------
+    InputError
+        Naming the first flawed field and its value.
+    """
     if not isinstance(data, dict):
         raise InputError("instance", data, "must be a JSON object")
     unknown = sorted(set(data) - _FIELDS)
@@ -168,23 +285,36 @@ def physical_from_dict(data: Any) -> PhysicalInstance:
     if data["format"] != PHYSICAL_FORMAT:
         raise InputError("format", data["format"], f'must be "{PHYSICAL_FORMAT}"')
     station = _point("station_m", data["station_m"])
+    values = {}
+    for key in (*_REQUIRED[2:], "air_density_kg_m3", "lift_to_drag"):
+        if key in data:
+            values[key] = check_real(key, data[key], *RANGES[key])
+    mode = data.get("mode", "horizon")
+    if not isinstance(mode, str) or mode not in ("horizon", "periodic"):
+        raise InputError("mode", mode, 'must be "horizon" or "periodic"')
+    name = check_text("name", data.get("name", "unnamed"))
     if ("grid" in data) == ("subareas_m" in data):
         raise InputError("grid", data.get("grid"), 'give exactly one of "grid" and "subareas_m"')
+    horizon = slotted_horizon(values["duration_min"], values["slot_min"], mode)
+    charge_slots = slots_for(values["charge_min"], values["slot_min"])
     if "grid" in data:
         g = data["grid"]
         if not isinstance(g, dict) or set(g) != {"rows", "cols", "width_m", "height_m"}:
             raise InputError("grid", g, 'must be {"rows", "cols", "width_m", "height_m"}')
-        for key in ("rows", "cols"):
-            if isinstance(g[key], bool) or not isinstance(g[key], int) or g[key] < 1:
-                raise InputError(f"grid.{key}", g[key], "must be an integer >= 1")
-        for key in ("width_m", "height_m"):
-            _num(f"grid.{key}", g[key], positive=True)
-        centres = grid_centres_m(g["rows"], g["cols"], g["width_m"], g["height_m"])
-        radius = math.hypot(g["width_m"] / g["cols"], g["height_m"] / g["rows"]) / 2
+        rows = check_int("grid.rows", g["rows"], minimum=1)
+        cols = check_int("grid.cols", g["cols"], minimum=1)
+        width = check_real("grid.width_m", g["width_m"], 0.0, COORDINATE_MAX_M, exclusive_min=True)
+        height = check_real("grid.height_m", g["height_m"], 0.0, COORDINATE_MAX_M, exclusive_min=True)
+        renames = slotted_renames(values)
+        renames["subareas"] = ("grid", f"{rows} x {cols}")
+        check_shape(rows * cols, horizon, charge_slots, mode, limits, renames)
+        centres = grid_centres_m(rows, cols, width, height)
+        radius = math.hypot(width / cols, height / rows) / 2
     else:
         pts = data["subareas_m"]
         if not isinstance(pts, list) or not pts:
             raise InputError("subareas_m", pts, "must be a non-empty list of [x, y] points")
+        check_shape(len(pts), horizon, charge_slots, mode, limits, slotted_renames({**values, "subareas_m": len(pts)}))
         centres = tuple(_point(f"subareas_m[{i}]", p) for i, p in enumerate(pts))
         radius = 0.0
     radio_data = data.get("radio", {})
@@ -198,41 +328,34 @@ def physical_from_dict(data: Any) -> PhysicalInstance:
         extra = sorted(set(radio_data) - allowed - {"cell_radius_m"})
         if extra:
             raise InputError(f"radio.{extra[0]}", radio_data[extra[0]], "unknown key")
-        for key, v in radio_data.items():
-            _num(f"radio.{key}", v, allow_negative=key == "received_power_dbm")
-        radius = float(radio_data.get("cell_radius_m", radius))
-        radio = Radio(**{k: float(v) for k, v in radio_data.items() if k != "cell_radius_m"})
-    values = {}
-    for key in (*_REQUIRED[2:], "air_density_kg_m3", "lift_to_drag"):
-        if key in data:
-            values[key] = _num(key, data[key])
-    name = data.get("name", "unnamed")
-    if not isinstance(name, str) or not name:
-        raise InputError("name", name, "must be a non-empty string")
+        ranges = {**RADIO_RANGES, "cell_radius_m": RANGES["cell_radius_m"]}
+        checked = {key: check_real(f"radio.{key}", v, *ranges[key]) for key, v in radio_data.items()}
+        radius = checked.pop("cell_radius_m", radius)
+        radio = Radio(**checked)
     return PhysicalInstance(
         name=name,
         station_m=station,
         centres_m=centres,
         cell_radius_m=radius,
         radio=radio,
-        mode=data.get("mode", "horizon"),
+        mode=mode,
         air_density_kg_m3=values.pop("air_density_kg_m3", 1.225),
         lift_to_drag=values.pop("lift_to_drag", 3.0),
         **values,
     )
 
 
-def _num(key: str, v: Any, positive: bool = False, allow_negative: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise InputError(key, v, "must be a finite number")
-    if positive and v <= 0:
-        raise InputError(key, v, "must be > 0")
-    if not allow_negative and v < 0:
-        raise InputError(key, v, "must be >= 0")
-    return float(v)
-
-
 def _point(key: str, p: Any) -> tuple[float, float]:
     if not isinstance(p, list) or len(p) != 2:
         raise InputError(key, p, "must be a point [x, y] in metres")
-    return (_num(f"{key}[0]", p[0], allow_negative=True), _num(f"{key}[1]", p[1], allow_negative=True))
+    return (
+        check_real(f"{key}[0]", p[0], -COORDINATE_MAX_M, COORDINATE_MAX_M),
+        check_real(f"{key}[1]", p[1], -COORDINATE_MAX_M, COORDINATE_MAX_M),
+    )
+
+
+def _check_point(key: str, p: Any) -> None:
+    if not isinstance(p, (tuple, list)) or len(p) != 2:
+        raise InputError(key, p, "must be a point (x, y) in metres")
+    for k in (0, 1):
+        check_real(f"{key}[{k}]", p[k], -COORDINATE_MAX_M, COORDINATE_MAX_M)

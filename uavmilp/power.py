@@ -3,6 +3,10 @@
 Hover: Wannberg's momentum-theory formula (paper eq. 3). Travel: D'Andrea's
 formula (paper eq. 4). Transmission: Mozaffari et al.'s air-to-ground path
 loss (paper eqs. 5-9).
+
+The functions do not check their inputs: `uavmilp.physical` keeps every input
+in a range (``RANGES``, ``RADIO_RANGES``, docs/limits.md) where each result is
+finite, e.g. a carrier or a distance of 0 would make the path loss log(0).
 """
 
 from __future__ import annotations
@@ -84,4 +88,5 @@ def transmit_power_dbm(received_power_dbm: float, path_loss_db: float) -> float:
 
 
 def dbm_to_w(power_dbm: float) -> float:
+    """Power in W of ``power_dbm`` dBm (overflows above about 3,100 dBm)."""
     return 10.0 ** ((power_dbm - 30.0) / 10.0)

@@ -7,12 +7,14 @@ work on whole rows at once; the strings of the file format (``"cover:3"``,
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from .errors import InputError
+from .limits import DEFAULT_LIMITS, ENERGY_MAX, Limits, check_int, check_real, check_text
 
 SCHEDULE_FORMAT = "uavmilp-schedule/1"
 
@@ -135,32 +137,77 @@ def format_action(kind: int, src: int, dst: int) -> str:
     return KIND_NAMES[kind]
 
 
+# The one spelling of each action (SPEC §3): plain ASCII decimal indices with no
+# sign, space, underscore or leading zero, at most 9 digits (they must fit the
+# schedule's int32 arrays). Python's int() would accept " 1", "+1", "1_0" and
+# non-ASCII digits such as "١".
+_INDEX = r"(0|[1-9][0-9]{0,8})"
+_ACTION = re.compile(rf"cover:{_INDEX}|move:{_INDEX}>{_INDEX}", re.ASCII)
+_SPELLING = 'must be exactly "idle", "charge", "cover:j" or "move:i>j" (j, i plain decimal, no leading zeros)'
+
+
 def parse_action(text: Any, where: str) -> tuple[int, int, int]:
-    """Parse one action string of the file format."""
+    """Parse one action string of the file format, spelled exactly.
+
+    Parameters
+    ----------
+    text
+        The action as parsed from JSON.
+    where
+        Its place ("actions[m][t]"), for the error.
+
+    Returns
+    -------
+    tuple of int
+        (kind, src, dst) as stored by `Schedule`.
+
+    Raises
+    ------
+    InputError
+        Naming ``where`` and the text when it is not an action spelled exactly
+        as SPEC §3 writes it: "cover:0" (no subarea 0) and "move:i>i" (no
+        move) are refused too, as is an index of more than 9 digits.
+    """
     if not isinstance(text, str):
         raise InputError(where, text, "an action must be a string")
     if text == "idle":
         return IDLE, 0, 0
     if text == "charge":
         return CHARGE, 0, 0
-    head, sep, rest = text.partition(":")
-    try:
-        if sep and head == "cover":
-            j = int(rest)
-            if j >= 1:
-                return COVER, j, 0
-        elif sep and head == "move":
-            i_txt, gt, j_txt = rest.partition(">")
-            i, j = int(i_txt), int(j_txt)
-            if gt and i >= 0 and j >= 0:
-                return MOVE, i, j
-    except ValueError:
-        pass
-    raise InputError(where, text, 'must be "idle", "charge", "cover:j" or "move:i>j"')
+    match = _ACTION.fullmatch(text)
+    if match is None:
+        raise InputError(where, text, _SPELLING)
+    cover, i, j = match.groups()
+    if cover is not None:
+        if cover == "0":
+            raise InputError(where, text, "cover:j needs a subarea j >= 1 (0 is the station)")
+        return COVER, int(cover), 0
+    if i == j:
+        raise InputError(where, text, "move:i>j needs two different locations")
+    return MOVE, int(i), int(j)
 
 
-def schedule_from_dict(data: Any) -> Schedule:
-    """Parse the SPEC §3 schedule mapping."""
+def schedule_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> Schedule:
+    """Parse the SPEC §3 schedule mapping.
+
+    Parameters
+    ----------
+    data
+        The mapping, as parsed from JSON.
+    limits
+        Policy limits: at most ``max_slots`` slots per row and ``max_cells``
+        actions in all (docs/limits.md).
+
+    Returns
+    -------
+    Schedule
+        The parsed schedule (its rules are the verifier's to check).
+
+    Raises
+    ------
+    InputError
+        Naming the first flawed field and its value.
+    """
     if not isinstance(data, dict):
         raise InputError("schedule", data, "must be a JSON object")
     allowed = {"format", "instance", "actions", "mode", "initial", "successor"}
@@ -176,26 +223,44 @@ def schedule_from_dict(data: Any) -> Schedule:
     for m, r in enumerate(rows):
         if len(r) != width:
             raise InputError(f"actions[{m}]", len(r), f"every row needs {width} actions, like row 0")
-    kind = np.zeros((len(rows), width), dtype=np.int8)
-    src = np.zeros((len(rows), width), dtype=np.int32)
-    dst = np.zeros((len(rows), width), dtype=np.int32)
-    for m, r in enumerate(rows):
-        for t, a in enumerate(r):
-            kind[m, t], src[m, t], dst[m, t] = parse_action(a, f"actions[{m}][{t}]")
+    if width > limits.max_slots:
+        raise InputError("actions", width, f"rows of {width:,} slots exceed {limits.max_slots:,} (Limits.max_slots)")
+    if len(rows) * width > limits.max_cells:
+        raise InputError(
+            "actions",
+            f"{len(rows)} rows x {width} slots",
+            f"{len(rows) * width:,} actions exceed the limit {limits.max_cells:,} (Limits.max_cells)",
+        )
     mode = data.get("mode", "horizon")
-    if mode not in ("horizon", "periodic"):
+    if not isinstance(mode, str) or mode not in ("horizon", "periodic"):
         raise InputError("mode", mode, 'must be "horizon" or "periodic"')
+    name = data.get("instance", "unnamed")
+    if not isinstance(name, str):
+        raise InputError("instance", name, "must be a string")
+    if name:  # it is printed: no control characters, no lone surrogates
+        check_text("instance", name)
+    codes = np.zeros((len(rows), width, 3), dtype=np.int32)
+    seen: dict[str, tuple[int, int, int]] = {}  # a schedule spells few distinct actions
+    for m, r in enumerate(rows):
+        row = []
+        for t, a in enumerate(r):
+            code = seen.get(a) if isinstance(a, str) else None
+            if code is None:
+                code = parse_action(a, f"actions[{m}][{t}]")
+                seen[a] = code
+            row.append(code)
+        if row:
+            codes[m] = row
     initial = successor = None
     if mode == "periodic":
         initial = tuple(_parse_state(s, f"initial[{m}]") for m, s in enumerate(_list(data, "initial", len(rows))))
         succ = _list(data, "successor", len(rows))
-        if sorted(succ) != list(range(len(rows))) or not all(isinstance(s, int) for s in succ):
+        for k, s in enumerate(succ):
+            check_int(f"successor[{k}]", s, minimum=0, maximum=max(0, len(rows) - 1))
+        if len(set(succ)) != len(succ):
             raise InputError("successor", succ, "must be a permutation of the row indices 0..M-1")
         successor = tuple(succ)
-    name = data.get("instance", "unnamed")
-    if not isinstance(name, str):
-        raise InputError("instance", name, "must be a string")
-    return Schedule(kind, src, dst, name, mode, initial, successor)
+    return Schedule(codes[:, :, 0].astype(np.int8), codes[:, :, 1], codes[:, :, 2], name, mode, initial, successor)
 
 
 def _list(data: dict[str, Any], key: str, n: int) -> list[Any]:
@@ -209,13 +274,10 @@ def _parse_state(s: Any, where: str) -> UavState:
     if not isinstance(s, dict) or set(s) - {"location", "battery", "charge_done"}:
         raise InputError(where, s, 'must be {"location": l, "battery": b, "charge_done": k or null}')
     loc, bat, done = s.get("location"), s.get("battery"), s.get("charge_done")
-    if isinstance(loc, bool) or not isinstance(loc, int) or loc < 0:
-        raise InputError(f"{where}.location", loc, "must be a location index >= 0")
-    if isinstance(bat, bool) or not isinstance(bat, (int, float)) or not np.isfinite(bat) or bat < 0:
-        raise InputError(f"{where}.battery", bat, "must be a finite number >= 0")
-    if done is not None and (isinstance(done, bool) or not isinstance(done, int) or done < 0):
-        raise InputError(f"{where}.charge_done", done, "must be null or an integer >= 0")
-    return UavState(loc, float(bat), done)
+    location = check_int(f"{where}.location", loc, minimum=0)
+    battery = check_real(f"{where}.battery", bat, 0.0, ENERGY_MAX)
+    charge_done = None if done is None else check_int(f"{where}.charge_done", done, minimum=0)
+    return UavState(location, battery, charge_done)
 
 
 class ScheduleBuilder:

@@ -1,0 +1,444 @@
+"""What input is accepted: sane ranges for every number, and a size guard.
+
+Two kinds of limit live here (docs/limits.md explains both to users):
+
+* **Hard limits** (module constants). Beyond them the arithmetic itself breaks:
+  indices must fit the int32 arrays of a schedule, energies must stay far from
+  float64 overflow and underflow, and slot counts derived from energies must
+  be exact integers in float64. They cannot be raised.
+* **Policy limits** (the fields of `Limits`). How much memory and time one run
+  may take. `DEFAULT_LIMITS` suits a laptop; a caller with more memory passes
+  its own ``Limits(...)`` to the readers (`uavmilp.io.read_instance`, ...).
+
+The size guard estimates what an instance needs *before* anything big is
+allocated and refuses it with an `InputError` that names the field to change,
+the estimate and the limit.
+"""
+
+from __future__ import annotations
+
+import math
+import unicodedata
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any
+
+from .errors import InputError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .instance import SlottedInstance
+
+MAX_INDEX = 2**31 - 1
+"""Largest subarea count, horizon, charge slots or fleet: schedules store locations in int32."""
+
+ENERGY_MAX = 1e15
+"""Largest energy (any unit): far below float64 overflow and HiGHS's infinity (1e20)."""
+
+ENERGY_MIN = 1e-9
+"""Smallest positive energy; a move may also cost exactly 0."""
+
+MAX_COVER_SLOTS = 1e15
+"""Largest battery / cover_energy: slot counts stay exact integers in float64 (< 2**53)."""
+
+NAME_MAX = 256
+"""Longest name (instance or schedule), in characters."""
+
+PERIODIC_RUN_PERIODS = 14
+"""Periodic schedules are cut out of a horizon run of 14 periods (uavmilp.periodic:
+``max_periods`` 12 plus 2), so a period of P slots costs about 14·P simulated slots."""
+
+BYTES_PER_CELL = 24
+"""Measured peak memory per schedule cell (one UAV, one slot): the builders'
+int8/int32 rows plus the verifier's temporaries."""
+
+SECONDS_PER_SLOT = 4e-5
+SECONDS_PER_CELL = 1e-7
+"""Measured run time of the heuristics plus the verifier (2 cores, 2024): per simulated
+slot (Python loops over slots) and per cell (numpy work over rows)."""
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Policy limits of the size guard; every one can be raised.
+
+    Parameters
+    ----------
+    max_file_bytes
+        Largest instance or schedule file read, in bytes (default 32 MiB).
+        Parsing JSON takes up to about 25 times the file's size in memory
+        (a file of empty lists); a 2,000-subarea move matrix is about 20 MB.
+    max_subareas
+        Largest N (default 2,000): the move matrix has (N+1)^2 entries,
+        4 million (32 MB per copy) at the default.
+    max_slots
+        Most slots the methods simulate (default 200,000): T+1 in horizon
+        mode, 14·P+2 in periodic mode, plus the charge slots Tc. The
+        heuristics and the verifier take about 40 µs per slot.
+    max_cells
+        Most schedule cells (UAV rows x simulated slots, estimated before
+        solving; default 20 million, about 480 MB).
+
+    Raises
+    ------
+    InputError
+        When a limit is not an integer >= 1.
+    """
+
+    max_file_bytes: int = 32 * 2**20
+    max_subareas: int = 2_000
+    max_slots: int = 200_000
+    max_cells: int = 20_000_000
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            check_int(f"limits.{f.name}", getattr(self, f.name), minimum=1, maximum=2**62)
+
+
+@dataclass(frozen=True)
+class SizeEstimate:
+    """What an instance needs, estimated before any method runs.
+
+    Attributes
+    ----------
+    subareas
+        N.
+    slots
+        Slots of one schedule row: T+1 (horizon) or P (periodic).
+    run_slots
+        Slots the methods simulate: T+1, or 14·P+2 in periodic mode.
+    timeline_slots
+        ``run_slots`` plus the charge slots (the heuristics' timelines).
+    matrix_entries
+        (N+1)^2, the move matrix.
+    rows
+        Estimated schedule rows (UAVs) of the most demanding heuristic.
+    cells
+        ``rows`` x ``run_slots``, plus the spares heuristic's dwell table.
+    """
+
+    subareas: int
+    slots: int
+    run_slots: int
+    timeline_slots: int
+    matrix_entries: int
+    rows: int
+    cells: int
+
+    @property
+    def memory_bytes(self) -> int:
+        """Rough peak memory of a heuristic run with verification."""
+        return self.cells * BYTES_PER_CELL + self.matrix_entries * 8 * 4
+
+    @property
+    def seconds(self) -> float:
+        """Rough run time of one heuristic with verification (not the MILP)."""
+        return self.timeline_slots * SECONDS_PER_SLOT + self.cells * SECONDS_PER_CELL
+
+
+# -- scalar checks shared by the parsers ----------------------------------------
+
+
+def check_int(field: str, value: Any, minimum: int, maximum: int = MAX_INDEX) -> int:
+    """An integer (not a bool, not a float such as ``5.0``) in ``[minimum, maximum]``.
+
+    Parameters
+    ----------
+    field
+        Name of the field, for the error.
+    value
+        The value as parsed from JSON.
+    minimum, maximum
+        The inclusive range.
+
+    Returns
+    -------
+    int
+        ``value``.
+
+    Raises
+    ------
+    InputError
+        Naming ``field`` and ``value`` when it is not such an integer.
+    """
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputError(field, value, "must be an integer")
+    if value < minimum:
+        raise InputError(field, value, f"must be >= {minimum}")
+    if value > maximum:
+        raise InputError(field, value, f"must be <= {maximum}")
+    return int(value)
+
+
+def check_real(field: str, value: Any, minimum: float, maximum: float, *, exclusive_min: bool = False) -> float:
+    """A finite number (int or float, not a bool) in the given range, as a float.
+
+    Integers are compared before they are converted, so a 400-digit integer is
+    refused as out of range instead of overflowing.
+
+    Parameters
+    ----------
+    field
+        Name of the field, for the error.
+    value
+        The value as parsed from JSON.
+    minimum, maximum
+        The range; ``minimum`` is excluded when ``exclusive_min``.
+    exclusive_min
+        Require ``value > minimum`` instead of ``>=``.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    InputError
+        Naming ``field`` and ``value`` when it is not such a number.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(field, value, "must be a number")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InputError(field, value, "must be finite")
+    if value < minimum or (exclusive_min and value == minimum):
+        raise InputError(field, value, f"must be {'>' if exclusive_min else '>='} {minimum:g}")
+    if value > maximum:
+        raise InputError(field, value, f"must be <= {maximum:g}")
+    return float(value)
+
+
+def check_text(field: str, value: Any, max_length: int = NAME_MAX) -> str:
+    """A non-empty printable string: no control characters, no lone surrogates.
+
+    A lone surrogate (JSON ``"\\ud800"``) cannot be printed to a UTF-8 stdout,
+    and control characters garble a terminal, so names carry neither.
+
+    Parameters
+    ----------
+    field
+        Name of the field, for the error.
+    value
+        The value as parsed from JSON.
+    max_length
+        Most characters allowed.
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Raises
+    ------
+    InputError
+        Naming ``field`` and ``value`` when it is not such a string.
+    """
+    if not isinstance(value, str) or not value:
+        raise InputError(field, value, "must be a non-empty string")
+    if len(value) > max_length:
+        raise InputError(field, value, f"must be at most {max_length} characters (has {len(value)})")
+    for ch in value:
+        if unicodedata.category(ch) in ("Cc", "Cs"):
+            raise InputError(field, value, f"must not contain the control or surrogate character U+{ord(ch):04X}")
+    return value
+
+
+# -- the size guard ---------------------------------------------------------------
+
+DEFAULT_LIMITS = Limits()
+"""The default policy limits (docs/limits.md)."""
+
+
+def run_slots(horizon: int, mode: str) -> int:
+    """Slots the methods simulate: T+1 (horizon), or 14·P+2 (periodic, see `PERIODIC_RUN_PERIODS`)."""
+    return horizon + 1 if mode == "horizon" else PERIODIC_RUN_PERIODS * horizon + 2
+
+
+Renames = Mapping[str, tuple[str, Any]]
+"""Slotted field -> (the field and value to report instead): a physical instance
+says ``duration_min`` (in minutes) where a slotted one says ``horizon`` (in slots)."""
+
+
+def check_shape(
+    subareas: int,
+    horizon: int,
+    charge_slots: int,
+    mode: str,
+    limits: Limits = DEFAULT_LIMITS,
+    renames: Renames | None = None,
+) -> None:
+    """The part of the size guard that needs no energies: run it before allocating.
+
+    Parameters
+    ----------
+    subareas, horizon, charge_slots, mode
+        N, T (or P), Tc and the mode, already checked to be integers / a mode.
+    limits
+        The policy limits.
+    renames
+        The fields (and values) to report instead of the slotted ones.
+
+    Raises
+    ------
+    InputError
+        Naming the field, the estimate and the limit.
+    """
+    if subareas > limits.max_subareas:
+        entries = (subareas + 1) ** 2
+        raise _refuse(
+            renames,
+            "subareas",
+            subareas,
+            f"{subareas:,} subareas need a move matrix of {entries:,} entries ({_bytes(entries * 8)} per copy); "
+            f"the limit is {limits.max_subareas:,} subareas (Limits.max_subareas)",
+        )
+    run = run_slots(horizon, mode)
+    timeline = run + charge_slots
+    if timeline <= limits.max_slots:
+        return
+    if charge_slots > run:
+        raise _refuse(
+            renames,
+            "charge_slots",
+            charge_slots,
+            f"{charge_slots:,} charge slots against {run:,} slots to simulate: the heuristics keep timelines of "
+            f"{timeline:,} slots ({_bytes(timeline * 8)} each); the limit is {limits.max_slots:,} slots "
+            "(Limits.max_slots)",
+        )
+    periods = "" if mode == "horizon" else f" ({PERIODIC_RUN_PERIODS} periods of {horizon:,})"
+    raise _refuse(
+        renames,
+        "horizon",
+        horizon,
+        f"the methods would simulate {run:,} slots{periods}, plus {charge_slots:,} charge slots: {timeline:,} "
+        f"(about {_duration(run * SECONDS_PER_SLOT)}); the limit is {limits.max_slots:,} slots (Limits.max_slots)",
+    )
+
+
+def estimate_size(instance: SlottedInstance) -> SizeEstimate:
+    """Estimate the schedule rows and cells the heuristics need on ``instance``.
+
+    A subarea j whose direct sortie covers D_j slots is relieved every D_j
+    slots, and its relief UAVs are away for Tc + 2 slots between sorties, so
+    it takes about 1 + ceil((Tc + 2) / D_j) rows (SM's count, the largest of
+    the heuristics), never more than one row per relief. The spares heuristic
+    also tabulates, for each distinct dwell D, D offsets over its timeline.
+
+    Parameters
+    ----------
+    instance
+        A validated slotted instance.
+
+    Returns
+    -------
+    SizeEstimate
+        The estimate.
+    """
+    n, tc = instance.subareas, instance.charge_slots
+    periodic = instance.mode == "periodic"
+    run = run_slots(instance.horizon, instance.mode)
+    spare = instance.battery - instance.move[0, 1:] - instance.move[1:, 0]
+    # battery / cover <= MAX_COVER_SLOTS, so these counts are exact and fit int64
+    dwell = [max(1, math.floor(float(s) / float(c) + 1e-9)) if s >= 0 else 1 for s, c in zip(spare, instance.cover[1:])]
+    rows = 0
+    for d in dwell:
+        rows += 1 + min(-(-(tc + 2) // d), -(-run // d))
+    cells = rows * run
+    distinct = {_first_block(instance.horizon, d) if periodic else d for d in dwell}
+    if len(distinct) > 1:  # spares.plan tabulates every offset 1..D of each distinct dwell
+        t_end = 4 * instance.horizon if periodic else instance.horizon
+        cells += sum(distinct) * (t_end + tc + 3)
+    return SizeEstimate(n, instance.slots, run, run + tc, (n + 1) ** 2, rows, cells)
+
+
+def check_size(
+    instance: SlottedInstance, limits: Limits = DEFAULT_LIMITS, renames: Renames | None = None
+) -> SizeEstimate:
+    """The whole size guard: refuse an instance the methods could not run within ``limits``.
+
+    Parameters
+    ----------
+    instance
+        A validated slotted instance.
+    limits
+        The policy limits.
+    renames
+        The fields (and values) to report instead of the slotted ones.
+
+    Returns
+    -------
+    SizeEstimate
+        The estimate, when it fits.
+
+    Raises
+    ------
+    InputError
+        Naming the field, the estimate and the limit.
+    """
+    check_shape(instance.subareas, instance.horizon, instance.charge_slots, instance.mode, limits, renames)
+    est = estimate_size(instance)
+    if est.cells <= limits.max_cells:
+        return est
+    schedule_cells = est.rows * est.run_slots
+    if est.cells - schedule_cells > schedule_cells:
+        key, value = "battery", instance.battery
+        why = "one battery covers so many slots that the spares heuristic's table of relief offsets"
+    else:
+        key, value = "horizon", instance.horizon
+        why = f"about {est.rows:,} UAV rows x {est.run_slots:,} slots"
+    raise _refuse(
+        renames,
+        key,
+        value,
+        f"{why} needs about {est.cells:,} schedule cells ({_bytes(est.memory_bytes)}); "
+        f"the limit is {limits.max_cells:,} cells (Limits.max_cells)",
+    )
+
+
+def _first_block(period: int, dwell: int) -> int:
+    """The first block of spares.period_blocks(period, dwell): blocks <= dwell filling the period."""
+    count = -(-period // dwell)
+    base, extra = divmod(period, count)
+    return base + 1 if extra else base
+
+
+def _refuse(renames: Renames | None, key: str, value: Any, why: str) -> InputError:
+    """The error for slotted field ``key``, named as the user wrote it."""
+    if renames and key in renames:
+        key, value = renames[key]
+    return InputError(key, value, why)
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("EiB", 2**60), ("PiB", 2**50), ("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
+        if n >= size:
+            return f"~{n / size:,.1f} {unit}" if n < 1024 * size else f"~{n:.2g} bytes"  # beyond 1024 EiB
+    return f"~{n / 2**10:,.0f} KiB"
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 3e7:
+        return f"{seconds / 3600:,.0f} h"
+    return f"{seconds / 3.15e7:.3g} years"
+
+
+__all__ = [
+    "DEFAULT_LIMITS",
+    "ENERGY_MAX",
+    "ENERGY_MIN",
+    "MAX_COVER_SLOTS",
+    "MAX_INDEX",
+    "NAME_MAX",
+    "Limits",
+    "SizeEstimate",
+    "check_int",
+    "check_real",
+    "check_shape",
+    "check_size",
+    "check_text",
+    "estimate_size",
+    "run_slots",
+]
