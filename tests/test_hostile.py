@@ -32,7 +32,7 @@ METHODS = ("sm", "cle", "spares", "milp")
 INSTANCES = {
     "hostile-battery-1e300.json": "battery",
     "hostile-battery-400-digits.json": "battery",
-    "hostile-battery-cover-ratio.json": "battery",
+    "hostile-battery-cover-ratio.json": "cover_energy[1]",
     "hostile-bool-battery.json": "battery",
     "hostile-bool-subareas.json": "subareas",
     "hostile-charge-slots-1e9.json": "charge_slots",

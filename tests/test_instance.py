@@ -100,21 +100,21 @@ GOOD = {
         ({"battery": True}, "battery"),
         ({"battery": 10**400}, "battery"),
         ({"battery": 1e16}, "battery"),
-        ({"battery": 1e-10}, "battery"),
+        ({"battery": 1e-310}, "battery"),  # below float64's normal range
         ({"cover_energy": [1, True]}, "cover_energy[2]"),
         ({"cover_energy": [1, "2"]}, "cover_energy[2]"),
         ({"cover_energy": [10**400, 1]}, "cover_energy[1]"),
-        ({"cover_energy": [1, 1e-10]}, "cover_energy[2]"),
+        ({"cover_energy": [1, 1e-16]}, "cover_energy[2]"),  # below 1e-15 of the battery
         ({"cover_energy": 1e-300}, "cover_energy[1]"),
         ({"move_energy": [[0, 1, 1], [1, 0, None], [1, 1, 0]]}, "move_energy[1][2]"),
         ({"move_energy": [[0, 1, 1], [1, 0, 1e20], [1, 1, 0]]}, "move_energy[1][2]"),
-        ({"move_energy": [[0, 1, 1], [1, 0, 1e-12], [1, 1, 0]]}, "move_energy[1][2]"),
+        ({"move_energy": [[0, 1, 1], [1, 0, 1e-16], [1, 1, 0]]}, "move_energy[1][2]"),
         ({"move_energy": 10**400}, "move_energy"),
         ({"mode": ["horizon"]}, "mode"),
         ({"name": ""}, "name"),
         ({"name": "\ud800"}, "name"),
         ({"name": "a\x00b"}, "name"),
-        ({"battery": 1e12, "cover_energy": 1e-6}, "battery"),  # 1e18 slots on one charge
+        ({"battery": 1e12, "cover_energy": 1e-6}, "cover_energy[1]"),  # 1e18 slots on one charge
     ],
 )
 def test_hostile_values_name_their_field(change, field):

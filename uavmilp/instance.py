@@ -7,7 +7,6 @@ does. Parsing a JSON mapping is `instance_from_dict`; reading files lives in
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -18,7 +17,7 @@ from .limits import (
     DEFAULT_LIMITS,
     ENERGY_MAX,
     ENERGY_MIN,
-    MAX_COVER_SLOTS,
+    ENERGY_REL_MIN,
     Limits,
     check_int,
     check_real,
@@ -86,23 +85,13 @@ class SlottedInstance:
         if (cover[1:] <= 0).any():
             j = int(np.argmax(cover[1:] <= 0)) + 1
             raise InputError(f"cover_energy[{j}]", float(cover[j]), "must be > 0")
-        _check_range("cover_energy", cover[1:], offset=1)
+        _check_range("cover_energy", cover[1:], self.battery, offset=1)
         move = _float_array("move_energy", self.move_energy, f"must be {n + 1}x{n + 1} numbers")
         if move.shape != (n + 1, n + 1):
             raise InputError("move_energy", self.move_energy, f"must be {n + 1}x{n + 1}")
         np.fill_diagonal(move, 0.0)
         _check_array("move_energy", move)
-        _check_range("move_energy", move)
-        # Slot counts such as floor(E / c_j) must be exact integers in float64.
-        j = int(np.argmin(cover[1:])) + 1
-        if self.battery / cover[j] > MAX_COVER_SLOTS:
-            raise InputError(
-                "battery",
-                self.battery,
-                f"one charge would cover {self.battery / cover[j]:.3g} slots of subarea {j} "
-                f"(cover_energy[{j}] = {cover[j]:g}); at most {MAX_COVER_SLOTS:g}, "
-                "or slot counts are no longer exact",
-            )
+        _check_range("move_energy", move, self.battery)
         cover.setflags(write=False)
         move.setflags(write=False)
         object.__setattr__(self, "cover_energy", cover)
@@ -371,14 +360,20 @@ def _check_array(name: str, values: np.ndarray, offset: int = 0) -> None:
         raise InputError(f"{name}{where}", v, "must be finite" if not np.isfinite(v) else "must be >= 0")
 
 
-def _check_range(name: str, values: np.ndarray, offset: int = 0) -> None:
-    """Energies are 0 or within [ENERGY_MIN, ENERGY_MAX] (docs/limits.md)."""
-    bad = (values > ENERGY_MAX) | ((values > 0) & (values < ENERGY_MIN))
+def _check_range(name: str, values: np.ndarray, battery: float, offset: int = 0) -> None:
+    """Energies are 0 or within [ENERGY_REL_MIN * E, ENERGY_MAX] (docs/limits.md): below, a full
+    battery would not change in float64, and slot counts such as floor(E / c_j) would pass
+    1e15 and stop being exact integers."""
+    low = ENERGY_REL_MIN * battery
+    bad = (values > ENERGY_MAX) | ((values > 0) & (values < low))
     if bad.any():
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         where = "".join(f"[{i + offset}]" for i in idx)
         raise InputError(
-            f"{name}{where}", float(values[idx]), f"must be 0 or between {ENERGY_MIN:g} and {ENERGY_MAX:g}"
+            f"{name}{where}",
+            float(values[idx]),
+            f"must be 0 or between {low:g} (1e-15 of the battery: one charge may last at most 1e15 slots) "
+            f"and {ENERGY_MAX:g}",
         )
 
 

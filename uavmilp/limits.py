@@ -34,8 +34,12 @@ MAX_INDEX = 2**31 - 1
 ENERGY_MAX = 1e15
 """Largest energy (any unit): far below float64 overflow and HiGHS's infinity (1e20)."""
 
-ENERGY_MIN = 1e-9
-"""Smallest positive energy; a move may also cost exactly 0."""
+ENERGY_MIN = 1e-300
+"""Smallest positive battery (float64's normal range); energies below are underflow."""
+
+ENERGY_REL_MIN = 1e-15
+"""Smallest positive cover or move energy, relative to the battery: anything
+smaller does not change a full battery in float64 (a move may also cost 0)."""
 
 MAX_COVER_SLOTS = 1e15
 """Largest battery / cover_energy: slot counts stay exact integers in float64 (< 2**53)."""
@@ -429,6 +433,7 @@ __all__ = [
     "DEFAULT_LIMITS",
     "ENERGY_MAX",
     "ENERGY_MIN",
+    "ENERGY_REL_MIN",
     "MAX_COVER_SLOTS",
     "MAX_INDEX",
     "NAME_MAX",
