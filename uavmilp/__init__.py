@@ -31,8 +31,9 @@ Solving
     Result, Status, Termination
 Plots (matplotlib; each takes ``ax=``)
     gantt, cycle_map, sweep_figure
-Errors
-    InputError, the one exception for bad input
+Errors and limits
+    InputError, the one exception for bad input; Limits (the size guard's
+    policy limits, docs/limits.md)
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ from .discretize import discretize
 from .errors import InputError
 from .instance import SlottedInstance, instance_from_dict, uniform_instance
 from .io import parse_instance, read_instance, read_schedule, write_instance, write_schedule
+from .limits import DEFAULT_LIMITS, Limits
 from .physical import PhysicalInstance, physical_from_dict
 from .schedule import Schedule, schedule_from_dict
 from .verify import Report, Violation, verify
@@ -69,10 +71,12 @@ _LAZY = {
 }
 
 __all__ = [
+    "DEFAULT_LIMITS",
     "FORMULATIONS",
     "HEURISTICS",
     "METHODS",
     "InputError",
+    "Limits",
     "MilpParams",
     "PhysicalInstance",
     "Report",

@@ -11,10 +11,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import sys
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,7 +21,7 @@ from . import __version__
 from .discretize import as_slotted, discretize
 from .errors import InputError
 from .instance import SlottedInstance
-from .io import dumps, read_instance, read_schedule, write_atomic, write_instance
+from .io import check_writable, dumps, read_instance, read_schedule, write_atomic, write_instance
 from .physical import PhysicalInstance
 from .progress import Clock
 from .verify import verify
@@ -66,6 +64,31 @@ def _add_milp_options(s: argparse.ArgumentParser) -> None:
     g.add_argument("--warm-start", metavar="SCHEDULE", help="start from this schedule file (it must verify)")
 
 
+_LIMIT_HELP = {
+    "max_file_bytes": "largest instance or schedule file to read, in bytes (default: %(default)s)",
+    "max_subareas": "largest number of subareas N (default: %(default)s)",
+    "max_slots": "most slots a method may simulate (default: %(default)s)",
+    "max_cells": "most schedule cells, UAV rows x slots (default: %(default)s)",
+}
+
+
+def _add_limit_options(s: argparse.ArgumentParser) -> None:
+    """The size guard's policy limits (docs/limits.md), one option per Limits field."""
+    from .limits import DEFAULT_LIMITS, Limits
+
+    g = s.add_argument_group("size limits (docs/limits.md; raise them on a big machine)")
+    for f in dataclasses.fields(Limits):
+        flag = "--" + f.name.replace("_", "-")
+        g.add_argument(flag, dest=f"limit_{f.name}", type=int, default=getattr(DEFAULT_LIMITS, f.name),
+                       metavar="N", help=_LIMIT_HELP[f.name])  # fmt: skip
+
+
+def _limits(args: argparse.Namespace) -> Any:
+    from .limits import Limits
+
+    return Limits(**{k[len("limit_") :]: v for k, v in vars(args).items() if k.startswith("limit_")})
+
+
 def _parser() -> argparse.ArgumentParser:
     from .solving import methods
 
@@ -87,19 +110,23 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.add_argument("--schedule-out", metavar="FILE", help="write the verified schedule here (JSON)")
     _add_milp_options(s)
+    _add_limit_options(s)
 
     v = sub.add_parser("verify", help="check a schedule against an instance (exit 0 valid, 1 violations, 2 bad input)")
     v.add_argument("instance", help="slotted or physical instance (JSON)")
     v.add_argument("schedule", help="schedule (JSON)")
     v.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _add_limit_options(v)
 
     d = sub.add_parser("discretize", help="physical instance -> slotted instance")
     d.add_argument("physical", help="physical instance (JSON)")
     d.add_argument("-o", "--output", required=True, metavar="SLOTTED", help="where to write the slotted instance")
+    _add_limit_options(d)
 
     sh = sub.add_parser("show", help="summarise an instance, with units")
     sh.add_argument("instance", help="slotted or physical instance (JSON)")
     sh.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _add_limit_options(sh)
 
     _add_generate(sub)
 
@@ -121,6 +148,7 @@ def _parser() -> argparse.ArgumentParser:
         "--method", default="cle", choices=[m for m in METHODS if m != "milp"], help="method for --map (default: cle)"
     )
     pl.add_argument("--title", default=None, help="figure title (default: made from the input)")
+    _add_limit_options(pl)
     return p
 
 
@@ -184,18 +212,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
 
 
-def check_output_path(path: str, option: str) -> None:
-    """Refuse an output path before any work: its folder must exist and be writable."""
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    if target.is_dir():
-        raise InputError(option, path, "is a directory, not a file")
-    if not folder.is_dir():
-        raise InputError(option, path, f"its folder {str(folder)!r} does not exist")
-    if not os.access(folder, os.W_OK | os.X_OK) or (target.exists() and not os.access(target, os.W_OK)):
-        raise InputError(option, path, "cannot be written (permission denied)")
-
-
 def _milp_params(args: argparse.Namespace) -> tuple[Any, list[str]]:
     """MilpParams from the MILP options, and the flags the user set."""
     from .milp import MilpParams
@@ -218,12 +234,13 @@ def _solve(args: argparse.Namespace) -> int:
     from .solving import solve
 
     if args.schedule_out:
-        check_output_path(args.schedule_out, "--schedule-out")
+        check_writable(args.schedule_out, "--schedule-out")
     if args.milp_export:
-        check_output_path(args.milp_export, "--export")
+        check_writable(args.milp_export, "--export")
     params, flags = _milp_params(args)
-    instance = read_instance(args.instance)
-    warm = read_schedule(args.warm_start) if args.warm_start else None
+    limits = _limits(args)
+    instance = read_instance(args.instance, limits)
+    warm = read_schedule(args.warm_start, limits) if args.warm_start else None
     if args.method != "milp":
         if flags:
             print(f"uavmilp: note: {', '.join(flags)} apply to --method milp only; ignored", file=sys.stderr)
@@ -231,15 +248,16 @@ def _solve(args: argparse.Namespace) -> int:
     else:
         result = solve(instance, "milp", params, warm, progress=sys.stderr, clock=args.clock)
     if args.schedule_out and result.verified and result.schedule is not None:
-        write_atomic(args.schedule_out, dumps(result.schedule.to_dict()))
+        write_atomic(args.schedule_out, dumps(result.schedule.to_dict()), "--schedule-out")
         print(f"uavmilp: wrote the {result.uavs}-UAV schedule to {args.schedule_out}", file=sys.stderr)
     print(json.dumps(result.to_dict()) if args.json else result.summary())
     return 1 if result.status == "error" else 0
 
 
 def _verify(args: argparse.Namespace) -> int:
-    instance = as_slotted(read_instance(args.instance))
-    schedule = read_schedule(args.schedule)
+    limits = _limits(args)
+    instance = as_slotted(read_instance(args.instance, limits))
+    schedule = read_schedule(args.schedule, limits)
     report = verify(instance, schedule)
     if args.json:
         violations = [{"rule": v.rule, "uav": v.uav, "slot": v.slot, "message": v.message} for v in report.violations]
@@ -254,18 +272,18 @@ def _verify(args: argparse.Namespace) -> int:
 
 
 def _discretize(args: argparse.Namespace) -> int:
-    check_output_path(args.output, "--output")
-    physical = read_instance(args.physical)
+    check_writable(args.output, "--output")
+    physical = read_instance(args.physical, _limits(args))
     if not isinstance(physical, PhysicalInstance):
         raise InputError("physical", args.physical, "is already a slotted instance (expected uavmilp-physical/1)")
     slotted = discretize(physical)
-    write_instance(args.output, slotted)
+    write_instance(args.output, slotted, "--output")
     print(f"uavmilp: wrote the slotted instance ({slotted.subareas} subareas, T = {slotted.horizon}) to {args.output}")
     return 0
 
 
 def _show(args: argparse.Namespace) -> int:
-    raw = read_instance(args.instance)
+    raw = read_instance(args.instance, _limits(args))
     info = _describe(raw)
     if args.json:
         print(json.dumps({key: value for key, _, value, _ in info}))
@@ -319,12 +337,12 @@ def _generate(args: argparse.Namespace) -> int:
     from .generate import Energies, generate, table2
     from .physical import physical_from_dict
 
-    check_output_path(args.output, "--output")
+    check_writable(args.output, "--output")
     if args.family == "table2":
         rows, cols = args.rows or 4, args.cols or 4
         data = table2(rows, cols, args.battery_wh, args.charge_min, args.slot_min, args.duration_min, args.mode)
         physical_from_dict(data)  # validate before writing
-        write_atomic(args.output, dumps(data))
+        write_atomic(args.output, dumps(data), "--output")
         print(f"uavmilp: wrote the physical instance {data['name']} to {args.output}")
         return 0
     en = Energies(args.battery, args.cover, args.move_base, args.move_per_unit, args.step, args.charge_slots)
@@ -339,7 +357,7 @@ def _generate(args: argparse.Namespace) -> int:
         mode=args.mode,
         energies=en,
     )
-    write_instance(args.output, inst)
+    write_instance(args.output, inst, "--output")
     print(f"uavmilp: wrote the instance {inst.name} to {args.output}")
     return 0
 
@@ -366,7 +384,7 @@ def _plot(args: argparse.Namespace) -> int:
     from . import plot
 
     plot.check_plot_path(args.output)
-    check_output_path(args.output, "--output")
+    check_writable(args.output, "--output")
     if args.file.endswith(".csv"):
         from .report import read_results
 
@@ -374,7 +392,7 @@ def _plot(args: argparse.Namespace) -> int:
     elif args.map:
         from .solving import solve
 
-        raw = read_instance(args.file)
+        raw = read_instance(args.file, _limits(args))
         if not isinstance(raw, PhysicalInstance):
             raise InputError("file", args.file, "--map needs a physical instance (it has coordinates)")
         r = solve(raw, args.method)
@@ -385,7 +403,8 @@ def _plot(args: argparse.Namespace) -> int:
     else:
         if not args.instance:
             raise InputError("--instance", None, "a schedule plot needs the instance it belongs to")
-        fig = plot.gantt(read_instance(args.instance), read_schedule(args.file), title=args.title)
+        limits = _limits(args)
+        fig = plot.gantt(read_instance(args.instance, limits), read_schedule(args.file, limits), title=args.title)
     plot.save_figure(fig, args.output)
     print(f"uavmilp: wrote {args.output}")
     return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import reprlib
 from typing import Any
 
 
@@ -18,6 +19,12 @@ class InputError(ValueError):
         super().__init__(f"{field}: {why} (got {_short(value)})")
 
 
+_REPR = reprlib.Repr()  # Python 3.11's Repr takes no arguments: set its limits one by one
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxdict = 4, 6, 6
+_REPR.maxstring, _REPR.maxlong, _REPR.maxother = 60, 40, 60
+
+
 def _short(value: Any, limit: int = 80) -> str:
-    text = repr(value)
+    # reprlib never builds the whole repr of a huge value (a list from a hostile file)
+    text = _REPR.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."

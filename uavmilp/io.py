@@ -317,8 +317,8 @@ def check_writable(path: str | os.PathLike[str], what: str = "output file") -> P
     return target
 
 
-def write_atomic(path: str | os.PathLike[str], text: str, what: str = "output file") -> None:
-    """Write ``text`` to ``path`` via a temporary file and an atomic rename.
+def write_atomic(path: str | os.PathLike[str], text: str | bytes, what: str = "output file") -> None:
+    """Write ``text`` (or bytes) to ``path`` via a temporary file and an atomic rename.
 
     The new file gets the permissions that ``open(path, "w")`` would give it:
     those of the file it replaces, else 0o666 less the umask (the kernel
@@ -330,7 +330,7 @@ def write_atomic(path: str | os.PathLike[str], text: str, what: str = "output fi
     path
         The file to write.
     text
-        Its new content (written as UTF-8).
+        Its new content (a str is written as UTF-8).
     what
         What it is, for the error (the CLI passes its option, "--schedule-out").
 
@@ -349,10 +349,10 @@ def write_atomic(path: str | os.PathLike[str], text: str, what: str = "output fi
     tmp: Path | None = None
     try:
         fd, tmp = _create_temp(target)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        with os.fdopen(fd, "wb") as fh:
             if old_mode is not None:
                 os.fchmod(fh.fileno(), old_mode)
-            fh.write(text)
+            fh.write(text.encode("utf-8") if isinstance(text, str) else text)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)

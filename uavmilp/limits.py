@@ -293,7 +293,7 @@ def check_shape(
             "subareas",
             subareas,
             f"{subareas:,} subareas need a move matrix of {entries:,} entries ({_bytes(entries * 8)} per copy); "
-            f"the limit is {limits.max_subareas:,} subareas (Limits.max_subareas)",
+            f"the limit is {limits.max_subareas:,} subareas (raise it with --max-subareas, or Limits.max_subareas)",
         )
     run = run_slots(horizon, mode)
     timeline = run + charge_slots
@@ -306,7 +306,7 @@ def check_shape(
             charge_slots,
             f"{charge_slots:,} charge slots against {run:,} slots to simulate: the heuristics keep timelines of "
             f"{timeline:,} slots ({_bytes(timeline * 8)} each); the limit is {limits.max_slots:,} slots "
-            "(Limits.max_slots)",
+            "(raise it with --max-slots, or Limits.max_slots)",
         )
     periods = "" if mode == "horizon" else f" ({PERIODIC_RUN_PERIODS} periods of {horizon:,})"
     raise _refuse(
@@ -314,7 +314,8 @@ def check_shape(
         "horizon",
         horizon,
         f"the methods would simulate {run:,} slots{periods}, plus {charge_slots:,} charge slots: {timeline:,} "
-        f"(about {_duration(run * SECONDS_PER_SLOT)}); the limit is {limits.max_slots:,} slots (Limits.max_slots)",
+        f"(about {_duration(run * SECONDS_PER_SLOT)}); the limit is {limits.max_slots:,} slots "
+        "(raise it with --max-slots, or Limits.max_slots)",
     )
 
 
@@ -394,7 +395,7 @@ def check_size(
         key,
         value,
         f"{why} needs about {est.cells:,} schedule cells ({_bytes(est.memory_bytes)}); "
-        f"the limit is {limits.max_cells:,} cells (Limits.max_cells)",
+        f"the limit is {limits.max_cells:,} cells (raise it with --max-cells, or Limits.max_cells)",
     )
 
 

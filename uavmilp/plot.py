@@ -14,7 +14,6 @@ from __future__ import annotations
 import io
 import os
 import re
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -35,6 +34,7 @@ from matplotlib.transforms import offset_copy
 from .discretize import discretize
 from .errors import InputError
 from .instance import SlottedInstance
+from .io import write_atomic
 from .physical import PhysicalInstance
 from .schedule import CHARGE, COVER, IDLE, MOVE, Schedule
 from .verify import battery_after_slots
@@ -181,15 +181,7 @@ def save_figure(fig: Figure | SubFigure, path: PathLike, *, dpi: float = 150) ->
     target = _check_path(path, root.canvas.get_supported_filetypes())
     buf = io.BytesIO()
     root.savefig(buf, format=target.suffix[1:].lower(), dpi=dpi, bbox_inches="tight")
-    # Temporary file and rename: an interrupted save leaves the old file or the whole new one.
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(buf.getvalue())
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(target, buf.getvalue(), "output")  # an interrupted save leaves the old file or the new one
     return target
 
 
