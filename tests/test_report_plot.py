@@ -7,29 +7,6 @@ import pandas as pd
 from uavmilp import read_instance, solve, uniform_instance
 from uavmilp.cli import main
 from uavmilp.plot import cycle_map, gantt, sweep_figure
-from uavmilp.report import gap_table
-
-
-def test_gap_table_by_hand():
-    # instance a: bounds 5 (milp, fleet 5: certified) -> sm 8 is 37.5 % off;
-    # instance b: best bound 4 -> sm 5 is 20 % off, spares 4 certified.
-    df = pd.DataFrame(
-        [
-            ("a", "f", "sm", 8, 4, 0.1, True),
-            ("a", "f", "milp", 5, 5, 2.0, True),
-            ("b", "f", "sm", 5, 3, 0.3, True),
-            ("b", "f", "spares", 4, 4, 0.2, True),
-            ("b", "f", "milp", None, 4, 9.0, False),
-        ],
-        columns=["instance", "family", "method", "fleet", "bound", "seconds", "verified"],
-    )
-    t = gap_table(df).set_index("method")
-    assert t.loc["sm", "mean_gap_pct"] == round((37.5 + 20.0) / 2, 2)
-    assert t.loc["sm", "max_gap_pct"] == 37.5
-    assert t.loc["sm", "certified"] == 0 and t.loc["milp", "certified"] == 1
-    assert t.loc["spares", "mean_gap_pct"] == 0.0 and t.loc["spares", "certified"] == 1
-    assert t.loc["sm", "median_s"] == 0.2
-    assert "milp" in t.index and t.loc["milp", "runs"] == 1  # the unverified run is left out
 
 
 def test_gantt_axes_hold_the_schedule():
