@@ -78,6 +78,10 @@ def cli(*args: str, **kw) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "uavmilp.cli", *args], cwd=ROOT, **kw)
 
 
+def cli_python(code: str, **kw) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, **kw)
+
+
 # -- runs, resume, workers ---------------------------------------------------------
 
 
@@ -199,6 +203,17 @@ def _alive(pid: int) -> bool:
     return st is not None and st[0] != "Z"  # a zombie is dead, only not yet reaped
 
 
+def _reap(proc: subprocess.Popen, workers: list[int]) -> None:
+    """After a failed check: end what this test started, by pid."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait(timeout=30)
+    for pid in workers:
+        if _alive(pid):
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+
+
 @pytest.mark.skipif(not LINUX, reason="finds the workers in /proc")
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_killed_pooled_sweep_leaves_no_worker_and_no_lock(tmp_path, sig):
@@ -207,26 +222,60 @@ def test_killed_pooled_sweep_leaves_no_worker_and_no_lock(tmp_path, sig):
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     proc = cli("sweep", str(cfg), "--workers", "2", "--no-progress", **quiet)
     workers: list[int] = []
-    deadline = time.time() + 120
-    while time.time() < deadline and proc.poll() is None:
-        workers = _pool_workers(proc.pid)
-        if len(workers) == 2 and out.exists() and out.read_bytes().count(b"\n") >= 3:
-            break
-        time.sleep(0.02)
-    assert proc.poll() is None and len(workers) == 2, "the sweep should still be running with two workers"
-    os.kill(proc.pid, sig)
-    code = proc.wait(timeout=60)
-    assert code == (130 if sig == signal.SIGINT else -signal.SIGKILL)
-    # At once, with the workers perhaps still dying: the lock went with the parent.
-    sweep = load_config(cfg)
-    made = run_sweep(sweep, workers=2, progress=False)
-    final = rows(out)
-    assert len(final) == len(sweep.tasks) == len({r["run_id"] for r in final})
-    assert 0 < made < len(sweep.tasks)
-    deadline = time.time() + 30
-    while time.time() < deadline and any(map(_alive, workers)):
-        time.sleep(0.05)
-    assert not any(map(_alive, workers)), "pool workers outlived their parent"
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and proc.poll() is None:
+            workers = _pool_workers(proc.pid)
+            if len(workers) == 2 and out.exists() and out.read_bytes().count(b"\n") >= 3:
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None and len(workers) == 2, "the sweep should still be running with two workers"
+        os.kill(proc.pid, sig)
+        code = proc.wait(timeout=60)
+        assert code == (130 if sig == signal.SIGINT else -signal.SIGKILL)
+        # At once, with the workers perhaps still dying: the lock went with the parent.
+        sweep = load_config(cfg)
+        made = run_sweep(sweep, workers=2, progress=False)
+        final = rows(out)
+        assert len(final) == len(sweep.tasks) == len({r["run_id"] for r in final})
+        assert 0 < made < len(sweep.tasks)
+        deadline = time.time() + 30
+        while time.time() < deadline and any(map(_alive, workers)):
+            time.sleep(0.05)
+        assert not any(map(_alive, workers)), "pool workers outlived their parent"
+    finally:
+        _reap(proc, workers)
+
+
+WATCHED = """
+import os, subprocess, sys, time
+child = subprocess.Popen([sys.executable, "-c", '''
+import os, sys, time
+sys.platform = "elsewhere"  # no prctl: the portable watcher thread
+from uavmilp.sweep import _worker_init
+_worker_init(os.getppid())
+print("armed", flush=True)
+time.sleep(120)
+'''], stdout=sys.stdout)
+print(child.pid, flush=True)
+time.sleep(120)
+"""
+
+
+@pytest.mark.skipif(not LINUX, reason="finds the worker in /proc")
+def test_without_prctl_a_worker_still_dies_with_its_parent():
+    parent = cli_python(WATCHED, stdout=subprocess.PIPE, text=True)
+    worker = int(parent.stdout.readline())
+    try:
+        assert parent.stdout.readline().strip() == "armed"
+        os.kill(parent.pid, signal.SIGKILL)
+        parent.wait(timeout=30)
+        deadline = time.time() + 30
+        while time.time() < deadline and _alive(worker):
+            time.sleep(0.05)
+        assert not _alive(worker)
+    finally:
+        _reap(parent, [worker])
 
 
 def _open_files() -> list[str]:
