@@ -73,9 +73,14 @@ def rewrite(path: Path, table: list[dict[str, str]]) -> None:
         w.writerows(table)
 
 
+def _default_sigint() -> None:
+    # A shell starts background jobs with SIGINT ignored, and a child would inherit that.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def cli(*args: str, **kw) -> subprocess.Popen:
-    """``python -m uavmilp.cli`` of this checkout (cwd: the repository root)."""
-    return subprocess.Popen([sys.executable, "-m", "uavmilp.cli", *args], cwd=ROOT, **kw)
+    """``python -m uavmilp.cli`` of this checkout (cwd: the repository root), SIGINT as on a terminal."""
+    return subprocess.Popen([sys.executable, "-m", "uavmilp.cli", *args], cwd=ROOT, preexec_fn=_default_sigint, **kw)
 
 
 def cli_python(code: str, **kw) -> subprocess.Popen:
