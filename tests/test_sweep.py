@@ -304,6 +304,25 @@ def test_pool_workers_do_not_hold_the_lock(tmp_path):
     assert seen and str(real) + ".lock" not in seen
 
 
+@pytest.mark.skipif(not LINUX, reason="finds the workers in /proc")
+def test_stopping_the_pool_kills_a_busy_worker():
+    from uavmilp.sweep import _stop
+
+    pool = _pool(1)
+    busy = pool.submit(time.sleep, 300)  # a long MILP, say
+    workers: list[int] = []
+    deadline = time.time() + 120
+    while time.time() < deadline and not (busy.running() and len(workers) == 1):
+        time.sleep(0.02)
+        workers = _pool_workers(os.getpid())
+    assert busy.running() and len(workers) == 1
+    _stop(pool)
+    deadline = time.time() + 30
+    while time.time() < deadline and _alive(workers[0]):
+        time.sleep(0.05)
+    assert not _alive(workers[0])
+
+
 def test_lock_and_rows_follow_symlinks(tmp_path):
     (tmp_path / "real").mkdir()
     real = tmp_path / "real" / "results.csv"

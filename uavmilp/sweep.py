@@ -667,12 +667,13 @@ def _pool(workers: int) -> ProcessPoolExecutor:
 
 def _stop(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and kill the workers (an interrupt must not wait for a long MILP)."""
-    pool.shutdown(wait=False, cancel_futures=True)
-    kill = getattr(pool, "kill_workers", None)  # Python >= 3.14
+    kill = getattr(pool, "kill_workers", None)  # Python >= 3.14 (it shuts the pool down, too)
     if kill is not None:
         kill()
         return
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # before shutdown drops them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
         with contextlib.suppress(OSError, ValueError, AttributeError):
             proc.kill()
 
