@@ -671,11 +671,11 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     if kill is not None:
         kill()
         return
-    procs = list((getattr(pool, "_processes", None) or {}).values())  # before shutdown drops them
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
         with contextlib.suppress(OSError, ValueError, AttributeError):
             proc.kill()
+    # The workers are gone, so this returns at once, and it frees the queues.
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
 # -- the sweep ----------------------------------------------------------------------
