@@ -100,3 +100,20 @@ def test_bad_option_value_exit_2(capsys, data_dir):
 def test_unknown_method_exit_2(capsys, data_dir):
     code, _, _ = run(capsys, "solve", data_dir / "good-uniform-2.json", "--method", "magic")
     assert code == 2
+
+
+def test_plot_and_generate_cli(tmp_path, capsys, paper_path):
+    inst = tmp_path / "g.json"
+    assert main(["generate", "grid", "--rows", "2", "--cols", "2", "--horizon", "12", "-o", str(inst)]) == 0
+    assert json.loads(inst.read_text())["subareas"] == 4
+    sched = tmp_path / "s.json"
+    assert main(["solve", str(inst), "--method", "spares", "--schedule-out", str(sched)]) == 0
+    png = tmp_path / "g.png"
+    assert main(["plot", str(sched), "--instance", str(inst), "-o", str(png)]) == 0
+    assert png.stat().st_size > 1000
+    assert main(["plot", str(paper_path), "--map", "--method", "cle", "-o", str(tmp_path / "m.png")]) == 0
+    assert main(["plot", str(sched), "-o", str(tmp_path / "x.png")]) == 2  # needs --instance
+    phys = tmp_path / "t2.json"
+    assert main(["generate", "table2", "--rows", "2", "--cols", "2", "-o", str(phys)]) == 0
+    assert read_instance(phys).subareas == 4
+    assert "wrote" in capsys.readouterr().out

@@ -134,6 +134,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("config", help="sweep config (TOML, docs/benchmarking.md)")
     sw.add_argument("--workers", type=int, default=1, help="local worker processes (default: 1)")
     sw.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster at ADDRESS")
+    sw.add_argument("--fresh", action="store_true", help="start over: the old results file is moved aside")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     rp = sub.add_parser("report", help="markdown gap report of sweep results")
@@ -368,15 +369,20 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise InputError("--workers", args.workers, "must be >= 1")
     sweep = load_config(args.config)
-    made = run_sweep(sweep, workers=args.workers, dask_scheduler=args.dask_scheduler, progress=not args.no_progress)
+    made = run_sweep(
+        sweep, workers=args.workers, dask_scheduler=args.dask_scheduler, progress=not args.no_progress, fresh=args.fresh
+    )
     print(f"{sweep.name}: {made} runs made, {len(sweep.tasks) - made} already done; results in {sweep.output}")
     return 0
 
 
 def _report(args: argparse.Namespace) -> int:
-    from .report import markdown, read_results
+    from .report import markdown, read_results, report_warnings
 
-    print(markdown(read_results(args.results)))
+    df = read_results(args.results)
+    print(markdown(df, provenance=True))
+    for warning in report_warnings(df):
+        print(f"uavmilp: warning: {warning}", file=sys.stderr)
     return 0
 
 

@@ -21,10 +21,10 @@ class InputError(ValueError):
 
 _REPR = reprlib.Repr()  # Python 3.11's Repr takes no arguments: set its limits one by one
 _REPR.maxlevel, _REPR.maxlist, _REPR.maxdict = 4, 6, 6
-_REPR.maxstring, _REPR.maxlong, _REPR.maxother = 60, 40, 60
+_REPR.maxstring, _REPR.maxlong, _REPR.maxother = 200, 40, 200  # file paths stay whole
 
 
-def _short(value: Any, limit: int = 80) -> str:
+def _short(value: Any, limit: int = 240) -> str:
     # reprlib never builds the whole repr of a huge value (a list from a hostile file)
     text = _REPR.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."

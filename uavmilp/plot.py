@@ -36,6 +36,7 @@ from .errors import InputError
 from .instance import SlottedInstance
 from .io import write_atomic
 from .physical import PhysicalInstance
+from .report import OLD_COLUMN_NAMES, gap_table, normalise_columns
 from .schedule import CHARGE, COVER, IDLE, MOVE, Schedule
 from .verify import battery_after_slots
 
@@ -88,13 +89,7 @@ LABELS: dict[str, str] = {
 }
 
 # Committed CSVs still use the old column names; the CSV and the JSON now share the new ones.
-_RENAMED = {
-    "fleet": "uavs",
-    "seconds": "time_s",
-    "additional": "additional_uavs",
-    "paper_additional": "paper_additional_uavs",
-    "N": "subareas",
-}
+_RENAMED = OLD_COLUMN_NAMES
 _PAPER_COLUMN = {"additional_uavs": "paper_additional_uavs", "uavs": "paper_uavs"}
 
 # Colour-blind-safe (Okabe-Ito) colours, and a marker, a line style and a hatch per method,
@@ -263,12 +258,6 @@ def _strip_unit(text: str) -> str:
 # --------------------------------------------------------------------------- results tables
 
 
-def _normalise_columns(df: pd.DataFrame) -> pd.DataFrame:
-    """The results table with the new column names (``fleet`` -> ``uavs`` ...), old CSVs included."""
-    old = {o: n for o, n in _RENAMED.items() if o in df.columns and n not in df.columns}
-    return df.rename(columns=old)
-
-
 def _require(df: pd.DataFrame, *columns: str) -> None:
     missing = [c for c in columns if c not in df.columns]
     if missing:
@@ -351,7 +340,7 @@ def sweep_figure(
         :func:`results_figure` or :func:`gap_figure`), a missing column, or
         no verified run.
     """
-    df = _normalise_columns(df)
+    df = normalise_columns(df)
     x, y = _RENAMED.get(x, x), _RENAMED.get(y, y)
     param = _swept_param(df) if x == "value" else x
     if param is None:
@@ -454,29 +443,13 @@ def sweep_figure(
 
 
 def _gap_by_family(df: pd.DataFrame) -> pd.DataFrame:
-    """Mean gap (%) per family and method, as ``uavmilp report`` measures it.
-
-    Per instance the reference is the best proven bound of any verified run
-    (the optimum where one run certified it); gap = (uavs - reference) / uavs.
-    """
-    ok = _verified(df)
-    _require(ok, "instance", "uavs", "bound")
-    ok["uavs"] = pd.to_numeric(ok["uavs"], errors="coerce")
-    ok["bound"] = pd.to_numeric(ok["bound"], errors="coerce")
-    best = ok.groupby("instance")["bound"].transform("max")
-    ok["gap_pct"] = 100.0 * (ok["uavs"] - best) / ok["uavs"]
-    fam = ok["family"].astype(str) if "family" in ok.columns else pd.Series("all", index=ok.index)
-    # Instances read from files: the family is the name's leading words (grid-3x3-T36 -> grid).
-    from_name = ok["instance"].astype(str).str.extract(r"^([a-z]+(?:-[a-z]+)*)", expand=False).fillna("other")
-    ok["family"] = fam.where(fam != "file", from_name)
-    ok = ok[ok["gap_pct"].notna()]
-    if ok.empty:
+    """Mean gap (%) per family and method: `uavmilp.report.gap_table`, the report's own numbers."""
+    _require(normalise_columns(df), "instance", "uavs", "bound", "verified", "method")
+    table = gap_table(df)
+    table = table[table["mean_gap_pct"].notna()]
+    if table.empty:
         raise InputError("results", f"{len(df)} rows", "has no verified run with a proven bound to measure a gap to")
-    return (
-        ok.groupby(["family", "method"], sort=True)
-        .agg(mean_gap_pct=("gap_pct", "mean"), runs=("gap_pct", "size"))
-        .reset_index()
-    )
+    return table[["family", "method", "mean_gap_pct", "runs"]].reset_index(drop=True)
 
 
 def gap_figure(df: pd.DataFrame, ax: Axes | None = None, *, title: str | None = None) -> Figure:
@@ -506,7 +479,7 @@ def gap_figure(df: pd.DataFrame, ax: Axes | None = None, *, title: str | None = 
         ``field="results"``: a missing column, no verified run, or no proven
         bound.
     """
-    df = _normalise_columns(df)
+    df = normalise_columns(df)
     table = _gap_by_family(df)
     families = sorted(table["family"].unique())
     methods = _methods(table["method"])
@@ -570,7 +543,7 @@ def results_figure(df: pd.DataFrame, ax: Axes | None = None, *, title: str | Non
     InputError
         ``field="results"``: a missing column, or nothing verified to plot.
     """
-    df = _normalise_columns(df)
+    df = normalise_columns(df)
     if _swept_param(df) is not None:
         return sweep_figure(df, title=title, ax=ax)
     return gap_figure(df, ax, title=title)
