@@ -49,6 +49,11 @@ class Clock:
     def expired(self) -> bool:
         return self.left() <= 0.0
 
+    def sub(self, share: float) -> Clock:
+        """A clock for part of the run: ``share`` of the time left (no limit without one)."""
+        left = self.left()
+        return Clock(None if math.isinf(left) else left * share)
+
     def check(self) -> None:
         """Raise :class:`OutOfTime` once the budget is spent."""
         if self.expired():

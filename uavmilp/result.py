@@ -152,11 +152,19 @@ class MilpStats:
 
     Times are wall-clock seconds; ``lp_bound`` is the LP relaxation's optimum
     rounded up and ``dual_bound`` HiGHS's final dual bound (unrounded), both of
-    the model that was solved (see ``resolution``).
+    the model that was solved (see ``resolution``). With a resolution, two
+    models are solved (two-sided discretisation, docs/bounds.md): a relaxed
+    one, whose optimum or bound ``relaxed_bound`` bounds the real instance,
+    and a conservative one, whose schedule (``conservative_uavs``) verifies on
+    it; ``resolution_auto`` says that the step was chosen because the exact
+    network did not fit.
     """
 
     formulation: str
     resolution: float | None = None
+    resolution_auto: bool | None = None
+    relaxed_bound: int | None = None
+    conservative_uavs: int | None = None
     network_states: int | None = None
     network_arcs: int | None = None
     variables: int | None = None
@@ -325,7 +333,11 @@ def _stats_rows(stats: Stats | None, subareas: int) -> list[tuple[str, Any]]:
     if isinstance(stats, MilpStats):
         rows = [("formulation", stats.formulation)]
         if stats.resolution is not None:
-            rows.append(("energy resolution", stats.resolution))
+            how = " (chosen automatically: the exact network does not fit)" if stats.resolution_auto else ""
+            rows.append(("energy resolution", f"{stats.resolution:.6g}{how}"))
+            low = "-" if stats.relaxed_bound is None else stats.relaxed_bound
+            high = "-" if stats.conservative_uavs is None else stats.conservative_uavs
+            rows.append(("two-sided discretisation", f"relaxed model bound {low}, conservative model fleet {high}"))
         if stats.variables is not None:
             rows.append(("model size", f"{stats.variables} variables, {stats.constraints} constraints"))
         if stats.warm_start_method is not None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from uavmilp import MilpParams, SlottedInstance, read_instance, solve, solve_milp, uniform_instance, verify
 from uavmilp.milp import paper
@@ -212,3 +213,29 @@ def test_export_writes_the_model(tmp_path, suffix, formulation):
     assert r.status == "optimal"
     text = path.read_text()
     assert ("one_uav_covers_each_subarea" in text) if suffix == ".lp" else ("ROWS" in text and "COLUMNS" in text)
+
+
+@st.composite
+def fractional_instances(draw):
+    """Tiny instances whose energies are not on any simple grid."""
+    n = draw(st.integers(1, 2))
+    energy = st.floats(0.05, 2.5, allow_nan=False).map(lambda v: round(v, 3))
+    move = [[0.0 if i == j else draw(energy) for j in range(n + 1)] for i in range(n + 1)]
+    cover = (0.0, *(draw(st.floats(0.3, 2.0).map(lambda v: round(v, 3))) for _ in range(n)))
+    return SlottedInstance(n, draw(st.integers(3, 7)), draw(st.floats(3.0, 7.0).map(lambda v: round(v, 3))),
+                           cover, move, draw(st.integers(0, 2)), name="frac")  # fmt: skip
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(fractional_instances(), st.sampled_from([0.01, 0.1, 0.25, 0.5, 1.0, 3.0, 1e10]))
+def test_no_resolution_gives_a_bound_above_the_optimum(inst, resolution):
+    exact = min_fleet(inst, limit=6)
+    r = solve_milp(inst, MilpParams(force=True, resolution=resolution))
+    if exact is None:  # infeasible, or above the search's limit: only check the schedule
+        assert r.uavs is None or r.verified
+        return
+    assert r.bound is None or r.bound <= exact
+    if r.certified:
+        assert r.uavs == exact
+    if r.status == "optimal":
+        assert r.uavs == exact

@@ -180,6 +180,7 @@ class Aggregated:
 
     name = "aggregated"
     summary = "integer flow of identical UAVs over the time-expanded state network (symmetry-free, default)"
+    energy_grid = True
 
     def unsupported(self, instance: SlottedInstance, params: MilpParams) -> str | None:
         return None

@@ -109,10 +109,14 @@ class Formulation(Protocol):
         Its name for ``--formulation``.
     summary
         One line for ``--help``.
+    energy_grid
+        Whether ``build`` takes ``kind="conservative"`` or ``"relaxed"`` with a
+        resolution (two-sided discretisation).
     """
 
     name: str
     summary: str
+    energy_grid: bool  # it can round energies to a grid (conservative and relaxed models)
 
     def unsupported(self, instance: SlottedInstance, params: MilpParams) -> str | None:
         """Why the formulation cannot take this instance or these

@@ -164,6 +164,10 @@ def lp_bound(
     if without_cut and model.fleet_cut_row is not None:
         h.changeRowBounds(model.fleet_cut_row, -math.inf, math.inf)
     h.setOptionValue("solve_relaxation", True)
+    # The flow LP is highly degenerate: the dual simplex crawls where an interior point method with
+    # crossover takes a second (benchmarks/exact_scale.py); crossover makes the optimum a vertex.
+    h.setOptionValue("solver", "ipm")
+    h.setOptionValue("run_crossover", "on")
     if math.isfinite(time_limit_s):
         h.setOptionValue("time_limit", max(1e-3, float(time_limit_s)))
     _interrupt_on_heartbeat(h, progress, "LP")

@@ -44,7 +44,7 @@ class NetworkTooLarge(Exception):
         self.arcs_so_far = arcs_so_far
 
 
-_SNAP = 1e-9  # a consumption within this many units of a whole number counts as that number
+_SNAP = 1e-10  # a unit count within this fraction of a whole number is that number (0.3 / 0.1 = 2.9999999999999996)
 
 
 class EnergyModel:
@@ -69,20 +69,28 @@ class EnergyModel:
         if resolution is None or not resolution > 0:
             raise ValueError("a conservative or relaxed network needs a resolution > 0")
         r = float(resolution)
-        # Snapping near-whole unit counts (0.3 / 0.1 is 2.9999999999999996) can be off by at
-        # most _SNAP units per action, and a UAV takes at most `slots` actions between two
-        # charges: the battery absorbs that much, so both directions stay exact.
-        slack = instance.slots * _SNAP
+        tol = tolerance(e)
         if kind == "conservative":
-            self.full = float(np.floor(e / r - slack))
-            self.cover = np.ceil(instance.cover / r - _SNAP)
-            self.move = np.ceil(instance.move / r - _SNAP)
+            # Snapping can undercount an action by at most _SNAP of its energy, 1e-10 E over a whole
+            # charge: with E + eps/2 rounded down, a schedule of this network stays within eps.
+            self.full = float(np.floor((e + 0.5 * tol) / r))
+            self.cover = self._up(instance.cover / r)
+            self.move = self._up(instance.move / r)
         else:
-            self.full = float(np.ceil((e + tolerance(e)) / r + slack))
-            self.cover = np.floor(instance.cover / r + _SNAP)
-            self.move = np.floor(instance.move / r + _SNAP)
+            # Snapping can overcount by at most _SNAP of an energy: the battery absorbs it.
+            self.full = float(np.ceil((e + tol) * (1 + _SNAP) / r))
+            self.cover = self._down(instance.cover / r)
+            self.move = self._down(instance.move / r)
         self.floor = 0.0
         self._lists()
+
+    @staticmethod
+    def _up(units: np.ndarray) -> np.ndarray:
+        return np.ceil(units - _SNAP * np.maximum(1.0, units))
+
+    @staticmethod
+    def _down(units: np.ndarray) -> np.ndarray:
+        return np.floor(units + _SNAP * np.maximum(1.0, units))
 
     def _lists(self) -> None:
         # Python floats for the enumeration loops (numpy scalars are slower there).
@@ -266,6 +274,43 @@ def _periodic(
     layers = [index for _ in range(period + 1)]
     arcs = [(t, si, k, a, b, hi) for t in range(period) for si, k, a, b, hi in trans]
     return _assemble(instance, en, layers, arcs, periodic=True)
+
+
+def closure_transitions(
+    instance: SlottedInstance, kind: Kind = "exact", resolution: float | None = None, cap: int = 10**7
+) -> int:
+    """Transitions among the states a UAV can reach from a full battery at the
+    station, ignoring time (the periodic network's closure); stops counting at
+    ``cap``. Times the slots, it bounds the arcs of the time-expanded network."""
+    en = EnergyModel(instance, kind, resolution)
+    start: State = (0, en.full, 0)
+    seen, queue, count = {start}, deque([start]), 0
+    while queue and count < cap:
+        for _, _, _, s2 in _actions(instance, en, queue.popleft(), cover_ok=True, home_only=False):
+            count += 1
+            if s2 not in seen:
+                seen.add(s2)
+                queue.append(s2)
+    return count
+
+
+def choose_resolution(instance: SlottedInstance, max_arcs: float) -> float | None:
+    """The finest energy step whose conservative and relaxed networks both fit in
+    ``max_arcs`` arcs (estimated from their closures), or None.
+
+    Steps are the least cover energy divided or multiplied by powers of two, so
+    that covering slots stay whole numbers of steps where cover energies are equal.
+    """
+    c = float(instance.cover[1:].min())
+    steps = [c / 2**k for k in range(6, -1, -1)] + [c * 2**k for k in range(1, 9)]
+    cap = int(max_arcs // instance.slots) + 1
+    for r in steps:
+        if all(
+            closure_transitions(instance, kind, r, cap) * instance.slots <= max_arcs
+            for kind in ("relaxed", "conservative")
+        ):
+            return r
+    return None
 
 
 def _assemble(

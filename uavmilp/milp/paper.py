@@ -263,6 +263,7 @@ class Paper:
 
     name = "paper"
     summary = "the paper's per-UAV x/y/z model with its constraints (1)-(10), linearised (horizon mode)"
+    energy_grid = False
 
     def unsupported(self, instance: SlottedInstance, params: MilpParams) -> str | None:
         if instance.mode != "horizon":

@@ -20,6 +20,7 @@ from ..instance import SlottedInstance
 from ..progress import Clock, OutOfTime, Progress
 from ..result import BoundSource, MilpStats, Termination
 from ..schedule import Schedule
+from ..verify import verify
 from . import FORMULATIONS
 from .formulation import BuildSpec, BuiltModel, Formulation, ModelTooLarge, NoCoverArc
 from .highs import ceil_bound, lp_bound, set_start, solve_mip
@@ -84,10 +85,32 @@ def run_milp(
         memory_bytes=params.memory_limit_gb * 1e9,
         symmetry=params.symmetry,
     )
+    if params.resolution is not None:
+        return _two_sided(formulation, instance, params, warm, spec, params.resolution, stats, clock, progress)
     built = _build(formulation, instance, spec, warm, stats, clock, progress)
     if isinstance(built, MilpOutcome):
+        if built.termination == Termination.TOO_LARGE and params.auto_resolution and formulation.energy_grid:
+            r = _auto_resolution(instance, params, clock)
+            if r is not None:
+                progress.say(f"{built.message}: solving at the energy resolution {r:.6g} instead")
+                stats = dataclasses.replace(stats, resolution_auto=True)
+                return _two_sided(formulation, instance, params, warm, spec, r, stats, clock, progress)
         return built
     model, stats = built
+    return _solve_model(model, spec, params, warm, bound, stats, clock, progress)
+
+
+def _solve_model(
+    model: BuiltModel,
+    spec: BuildSpec,
+    params: MilpParams,
+    warm: WarmStart | None,
+    bound: int,
+    stats: MilpStats,
+    clock: Clock,
+    progress: Progress,
+) -> MilpOutcome:
+    """Export (if asked), then hand-off, bound and search."""
     if params.export is not None and model.pyomo_model is not None:
         with progress.phase("export", params.export):
             model.pyomo_model().write(params.export, io_options={"symbolic_solver_labels": True})
@@ -236,3 +259,89 @@ def _search(
     if warm is not None and schedule.fleet > warm.schedule.fleet:  # HiGHS kept a worse incumbent than the start
         return _keep_warm(warm, bound, source, run.termination, "HiGHS found no better schedule", stats)
     return MilpOutcome(schedule, True, bound, source, run.termination, None, "", stats)
+
+
+ARCS_PER_SECOND = 5_000  # a policy: the largest network worth building per second of the time limit
+
+
+def _auto_resolution(instance: SlottedInstance, params: MilpParams, clock: Clock) -> float | None:
+    """The finest energy step whose networks fit the memory budget and the time left."""
+    from .aggregated import BYTES_PER_ARC
+    from .network import choose_resolution
+
+    max_arcs = params.memory_limit_gb * 1e9 / BYTES_PER_ARC
+    left = clock.left()
+    if left != float("inf"):
+        max_arcs = min(max_arcs, ARCS_PER_SECOND * left)
+    return choose_resolution(instance, max_arcs)
+
+
+def _one_side(
+    formulation: Formulation,
+    instance: SlottedInstance,
+    params: MilpParams,
+    warm: WarmStart | None,
+    spec: BuildSpec,
+    stats: MilpStats,
+    clock: Clock,
+    progress: Progress,
+) -> MilpOutcome:
+    """One model of the two-sided discretisation, built and solved within ``clock``."""
+    built = _build(formulation, instance, spec, warm, stats, clock, progress)
+    if isinstance(built, MilpOutcome):
+        return built
+    model, stats = built
+    return _solve_model(model, spec, params, warm, spec.fleet_bound, stats, clock, progress)
+
+
+def _two_sided(
+    formulation: Formulation,
+    instance: SlottedInstance,
+    params: MilpParams,
+    warm: WarmStart | None,
+    spec: BuildSpec,
+    r: float,
+    stats: MilpStats,
+    clock: Clock,
+    progress: Progress,
+) -> MilpOutcome:
+    """Relaxed model for the bound, conservative model for the schedule, at step ``r``.
+
+    The relaxed model (consumptions rounded down, E + ε up) holds every schedule the
+    verifier accepts, so its optimum and bounds bound the real instance; the conservative
+    one (consumptions up, E down) has only schedules that verify. Certified when they meet.
+    """
+    stats = dataclasses.replace(stats, resolution=r)
+    with progress.phase("relaxed model", f"energy step {r:.6g}"):
+        low = _one_side(
+            formulation, instance, params, warm, dataclasses.replace(spec, kind="relaxed", resolution=r),
+            stats, clock.sub(0.5), progress,
+        )  # fmt: skip
+    if low.infeasible is not None:
+        return low  # a relaxation without a schedule proves the instance has none
+    bound = max(spec.fleet_bound, low.bound or spec.fleet_bound)
+    best = warm.schedule if warm is not None else None
+    if low.from_model and low.schedule is not None and verify(instance, low.schedule).ok:
+        best = low.schedule if best is None or low.schedule.fleet < best.fleet else best  # it verifies: use it
+    stats = dataclasses.replace(low.stats, relaxed_bound=low.bound)
+    if best is not None and bound >= best.fleet and not params.force:
+        why = f"the relaxed model at step {r:.6g} proves {bound}, which a verified schedule meets"
+        from_model = warm is None or best is not warm.schedule
+        return MilpOutcome(best, from_model, bound, BoundSource.RELAXED, Termination.BOUND_MET, None, why, stats)
+    with progress.phase("conservative model", f"energy step {r:.6g}"):
+        high = _one_side(
+            formulation, instance, params, warm,
+            dataclasses.replace(spec, kind="conservative", resolution=r, fleet_bound=bound), stats, clock, progress,
+        )  # fmt: skip
+    own = high.schedule if high.from_model else None  # not the warm start standing in
+    stats = dataclasses.replace(
+        high.stats, relaxed_bound=low.bound, conservative_uavs=None if own is None else own.fleet
+    )
+    if high.schedule is not None and (best is None or high.schedule.fleet < best.fleet):
+        best = high.schedule
+    found = "nothing" if stats.conservative_uavs is None else f"{stats.conservative_uavs} UAVs"
+    why = f"two-sided discretisation at step {r:.6g}: the relaxed model proves {bound}, the conservative found {found}"
+    if high.message:
+        why += f" ({high.message})"
+    source = BoundSource.RELAXED if low.bound is not None and low.bound > spec.fleet_bound else low.bound_source
+    return MilpOutcome(best, True, bound, source, high.termination, None, why, stats)
