@@ -21,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from uavmilp.network import build_network
-from uavmilp.solver import _compile, solve_milp
 
-from uavmilp import discretize, read_instance, solve, uniform_instance
+from uavmilp import MilpParams, discretize, read_instance, solve, solve_milp, uniform_instance
 from uavmilp.generate import Energies, generate
-from uavmilp.milp.aggregated import build_aggregated_model
-from uavmilp.milp.highs import new_highs
+from uavmilp.milp.aggregated import build_aggregated_model, matrix_from_network
+from uavmilp.milp.compile import compile_model
+from uavmilp.milp.highs import load, new_highs
+from uavmilp.milp.network import build_network
 from uavmilp.schedule import COVER
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,9 +38,8 @@ def grid_instance(horizon: int = 36):
     return generate("grid", rows=3, cols=3, horizon=horizon, energies=en)
 
 
-def direct_highspy(net) -> float:
-    """Build the aggregated matrix with numpy and hand it to highspy."""
-    t = time.perf_counter()
+def direct_highspy(net) -> None:
+    """The baseline: the aggregated matrix built with numpy in this script, handed to highspy."""
     n_arcs, n_nodes = len(net.arc_t), len(net.node_t)
     inst = net.instance
     rows, cols, vals = [], [], []
@@ -107,7 +106,6 @@ def direct_highspy(net) -> float:
         mat.data,
         np.ones(n_arcs + 1, dtype=np.int32),
     )
-    return time.perf_counter() - t
 
 
 def main() -> None:
@@ -115,7 +113,7 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=120.0)
     args = ap.parse_args()
     tl = args.time_limit
-    solve_milp(uniform_instance(1, 4, 4), force=True)  # imports warmed up
+    solve_milp(uniform_instance(1, 4, 4), MilpParams(force=True))  # imports warmed up
 
     rows = []
     cases = [uniform_instance(4, t, 10, 1, 1, 2) for t in (12, 16, 20, 24)] + [
@@ -125,11 +123,12 @@ def main() -> None:
         out = {"N": inst.subareas, "horizon": inst.horizon}
         for f in ("paper", "aggregated"):
             t = time.perf_counter()
-            r = solve_milp(inst, formulation=f, warm_start="cle", force=True, time_limit=tl)
+            params = MilpParams(formulation=f, force=True, time_limit_s=tl, warm_start=False)
+            r = solve_milp(inst, params, warm_start=solve(inst, "cle").schedule)
             out[f"{f}_s"] = round(time.perf_counter() - t, 3)
-            out[f"{f}_status"] = r.status
+            out[f"{f}_status"] = str(r.status)
             out[f"{f}_uavs"] = r.uavs
-            out[f"{f}_lp"] = r.extras.get("lp_bound")
+            out[f"{f}_lp"] = r.stats.lp_bound
         out["speed-up"] = round(out["paper_s"] / out["aggregated_s"], 1)
         rows.append(out)
     print("## 1. Time to proven optimum, CLE warm start, both forced to solve\n")
@@ -140,17 +139,17 @@ def main() -> None:
     for horizon in (30, 36, 48):
         inst = grid_instance(horizon)
         t = time.perf_counter()
-        r = solve_milp(inst, time_limit=tl)
+        r = solve_milp(inst, MilpParams(time_limit_s=tl))
         rows.append(
             {
                 "instance": inst.name,
-                "states": r.extras.get("network_states"),
-                "arcs": r.extras.get("variables"),
+                "states": getattr(r.stats, "network_states", None),
+                "arcs": getattr(r.stats, "network_arcs", None),
                 "seconds": round(time.perf_counter() - t, 2),
-                "status": r.status,
+                "status": str(r.status),
                 "uavs": r.uavs,
                 "bound": r.bound,
-                "bound_source": r.extras.get("bound_source"),
+                "bound_source": str(r.bound_source),
                 "spares": solve(inst, "spares").uavs,
                 "cle": solve(inst, "cle").uavs,
                 "sm": solve(inst, "sm").uavs,
@@ -164,13 +163,13 @@ def main() -> None:
     rows = []
     for method in ("sm", "cle", "spares", "milp"):
         t = time.perf_counter()
-        r = solve(slot, method, time_limit=tl) if method == "milp" else solve(slot, method)
+        r = solve(slot, method, MilpParams(time_limit_s=tl)) if method == "milp" else solve(slot, method)
         rows.append(
             {
                 "method": method,
-                "status": r.status,
+                "status": str(r.status),
                 "uavs (verified)": r.uavs,
-                "paper_uavs": r.extras.get("paper_uavs", ""),
+                "paper_uavs": getattr(r.stats, "paper_uavs", ""),
                 "bound": r.bound,
                 "certified": r.certified,
                 "seconds": round(time.perf_counter() - t, 2),
@@ -185,24 +184,43 @@ def main() -> None:
         uniform_instance(4, 24, 10, 1, 1, 2),
         grid_instance(36),
         uniform_instance(9, 48, 20, 1, 1, 2, mode="periodic"),
+        generate("grid", rows=4, cols=4, horizon=48),
     ):
         net = build_network(inst)
-        t = time.perf_counter()
-        model = build_aggregated_model(net)
-        _compile(model, False)
-        pyomo_s = time.perf_counter() - t
-        direct_s = min(direct_highspy(net) for _ in range(3))
+
+        def pyomo_route(net=net):
+            matrix, _, _ = compile_model(build_aggregated_model(net, 1, None))
+            load(matrix)
+
+        def production(net=net):
+            load(matrix_from_network(net, 1, None))
+
+        pyomo_s = best(pyomo_route, 1)
+        production_s = best(production)
+        direct_s = best(lambda net=net: direct_highspy(net))
         rows.append(
             {
                 "instance": inst.name,
-                "arcs": len(net.arc_t),
-                "pyomo build+handoff_s": round(pyomo_s, 3),
-                "direct numpy+highspy_s": round(direct_s, 3),
-                "ratio": round(pyomo_s / direct_s, 1),
+                "arcs": net.arcs,
+                "Pyomo build+hand-off_s": round(pyomo_s, 3),
+                "uavmilp build+hand-off_s": round(production_s, 4),
+                "baseline direct_s": round(direct_s, 4),
+                "uavmilp / baseline": round(production_s / direct_s, 2),
+                "Pyomo / baseline": round(pyomo_s / direct_s, 1),
             }
         )
-    print("\n## 4. Aggregated model: Pyomo build + hand-off vs the same matrix built directly\n")
+    print("\n## 4. Aggregated model: build + hand-off, uavmilp's vectorised route and Pyomo's, against a direct build")
+    print("(the network itself is built once beforehand; best of 3, Pyomo once)\n")
     print(pd.DataFrame(rows).to_markdown(index=False))
+
+
+def best(fn, repeat: int = 3) -> float:
+    out = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t)
+    return min(out)
 
 
 if __name__ == "__main__":

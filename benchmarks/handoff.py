@@ -19,10 +19,17 @@ import time
 
 import pandas as pd
 from pyomo.contrib import appsi
-from uavmilp.solver import _compile
 
 from uavmilp import uniform_instance
+from uavmilp.milp.compile import compile_model
+from uavmilp.milp.highs import load
 from uavmilp.milp.paper import build_paper_model
+
+
+def compile_and_pass(model):
+    """Pyomo's standard-form compiler, then highspy passModel (uavmilp's route)."""
+    matrix, _, _ = compile_model(model)
+    return matrix, load(matrix)
 
 
 def best(fn, repeat=3):
@@ -41,16 +48,12 @@ def main() -> None:
         t = time.perf_counter()
         model = build_paper_model(inst, uavs)
         build = time.perf_counter() - t
-        compiled, info = _compile(model, False)
-        a = info.A.tocsc()
+        compiled, _ = compile_and_pass(model)
 
-        def pass_only(compiled=compiled, a=a):
-            h = compiled.highs.__class__()
-            h.setOptionValue("output_flag", False)
-            lp = compiled.highs.getLp()
-            h.passModel(lp)
+        def pass_only(compiled=compiled):
+            load(compiled)
 
-        t_compiler = best(lambda model=model: _compile(model, False))
+        t_compiler = best(lambda model=model: compile_and_pass(model))
         t_pass = best(pass_only)
 
         def via_appsi(model=model):
@@ -63,7 +66,7 @@ def main() -> None:
                 "instance": f"N={n} T={horizon} U={uavs}",
                 "vars": compiled.columns,
                 "rows": compiled.rows,
-                "nnz": int(a.nnz),
+                "nnz": int(compiled.a.nnz),
                 "pyomo build_s": round(build, 3),
                 "compiler+passModel_s": round(t_compiler, 3),
                 "appsi set_instance_s": round(t_appsi, 3),

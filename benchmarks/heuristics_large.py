@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from uavmilp import discretize, read_instance, solve, uniform_instance, verify
+from uavmilp import MilpParams, discretize, read_instance, solve, uniform_instance, verify
 from uavmilp.heuristics import cycles as cyc
 from uavmilp.heuristics import spares
 from uavmilp.physical import grid_centres_m
@@ -35,7 +35,7 @@ def timed(fn):
 def main() -> None:
     paper = read_instance(ROOT / "instances" / "paper-4x4.json")
     phys = dataclasses.replace(paper, name="table2-100x100", centres_m=grid_centres_m(100, 100, 1000, 1000))
-    _, base = timed(lambda: cyc.run("sm", phys))
+    _, base = timed(lambda: cyc.find_cycles("sm", phys))
     slotted_phys, t_disc = timed(lambda: discretize(phys))
     rows = []
     for inst in (uniform_instance(10_000, 193, 10, 1, 1, 2, name="uniform-10000"), slotted_phys):
@@ -71,9 +71,9 @@ def main() -> None:
                 {
                     "seconds": round(t, 2),
                     "cle_seconds": round(t_cle, 3),
-                    "candidates": r.extras["candidates"],
+                    "candidates": r.stats.candidates,
                     "uavs (verified)": r.uavs,
-                    "optimal_among": r.extras["optimal_among"],
+                    "optimal_among": r.stats.optimal_among,
                 }
             ]
         ).to_markdown(index=False)
@@ -86,13 +86,13 @@ def main() -> None:
         row = {"instance": f.stem}
         for m in ("sm", "cle", "cycles-opt", "spares", "milp"):
             try:
-                res = solve(inst, m, time_limit=120) if m == "milp" else solve(inst, m)
+                res = solve(inst, m, MilpParams(time_limit_s=120)) if m == "milp" else solve(inst, m)
                 row[m] = res.uavs if res.status != "optimal" or m != "milp" else f"{res.uavs} (opt)"
                 if m == "milp" and res.status != "optimal":
                     row[m] = f"{res.uavs} (bound {res.bound})"
             except Exception as exc:  # a method that does not apply says so in the table
                 row[m] = type(exc).__name__
-        row["paper_uavs (CLE)"] = solve(inst, "cle").extras["paper_uavs"]
+        row["paper_uavs (CLE)"] = solve(inst, "cle").stats.paper_uavs
         rows.append(row)
     print("\n## Fleets (verified) of every method\n")
     print(pd.DataFrame(rows).to_markdown(index=False))

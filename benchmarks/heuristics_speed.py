@@ -49,8 +49,8 @@ def main() -> None:
     for side in (10, 30, 100):
         phys = grid(side)
         base = baseline(phys)
-        sm_sol, t_sm = timed(lambda phys=phys: cyc.run("sm", phys))
-        cle_sol, t_cle = timed(lambda phys=phys: cyc.run("cle", phys))
+        sm_sol, t_sm = timed(lambda phys=phys: cyc.find_cycles("sm", phys))
+        cle_sol, t_cle = timed(lambda phys=phys: cyc.find_cycles("cle", phys))
         rows.append(
             {
                 "subareas": side * side,
@@ -76,7 +76,7 @@ def main() -> None:
                     "method": method,
                     "seconds": round(t, 3),
                     "uavs (verified)": r.uavs,
-                    "paper_uavs": r.extras["paper_uavs"],
+                    "paper_uavs": r.stats.paper_uavs,
                     "verified": r.verified,
                     "schedule rows x slots": f"{r.schedule.rows} x {r.schedule.slots}",
                 }

@@ -14,30 +14,29 @@ from __future__ import annotations
 import argparse
 
 import pandas as pd
-from uavmilp.solver import solve_milp
 
-from uavmilp import solve, uniform_instance
+from uavmilp import MilpParams, solve, solve_milp, uniform_instance
 
 
-def row(inst, time_limit, **opts):
-    opts = {"formulation": "paper", "warm_start": "cle", "force": True, **opts}
-    r = solve_milp(inst, time_limit=time_limit, **opts)
-    e = r.extras
+def row(inst, time_limit, cle_start=True, **opts):
+    params = MilpParams(formulation="paper", force=True, time_limit_s=time_limit, warm_start=False, **opts)
+    r = solve_milp(inst, params, warm_start=solve(inst, "cle").schedule if cle_start else None)
+    e = r.stats
     return {
         "N": inst.subareas,
         "horizon": inst.horizon,
-        "vars": e.get("variables"),
-        "cons": e.get("constraints"),
-        "build_s": e.get("build_s"),
-        "handoff_s": e.get("handoff_s"),
-        "solve_s": e.get("solve_s"),
-        "status": r.status,
+        "vars": e.variables,
+        "cons": e.constraints,
+        "build_s": e.build_s,
+        "handoff_s": e.handoff_s,
+        "solve_s": e.search_s,
+        "status": str(r.status),
         "milp": r.uavs,
         "bound": r.bound,
-        "lp_bound": e.get("lp_bound"),
+        "lp_bound": e.lp_bound,
         "cle": solve(inst, "cle").uavs,
         "sm": solve(inst, "sm").uavs,
-        "warm": e.get("warm_start_uavs"),
+        "warm": e.warm_start_uavs,
     }
 
 
@@ -46,7 +45,7 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=120.0)
     ap.add_argument("--quick", action="store_true", help="only the target instance")
     args = ap.parse_args()
-    solve_milp(uniform_instance(1, 4, 4))  # warm up imports so the first row is fair
+    solve_milp(uniform_instance(1, 4, 4), MilpParams(force=True))  # warm up imports so the first row is fair
     target = uniform_instance(4, 12, 10, 1, 1, 2)
     rows = [row(target, args.time_limit)]
     if not args.quick:
@@ -59,9 +58,9 @@ def main() -> None:
     abl = []
     for label, opts in [
         ("warm start + symmetry", {}),
-        ("no warm start", {"warm_start": False}),
+        ("no warm start", {"cle_start": False}),
         ("no symmetry breakers", {"symmetry": False}),
-        ("neither", {"warm_start": False, "symmetry": False}),
+        ("neither", {"cle_start": False, "symmetry": False}),
     ]:
         for inst in (uniform_instance(3, 12, 10, 1, 1, 2), target):
             r = row(inst, args.time_limit, **opts)
