@@ -52,3 +52,18 @@ def test_bounds_never_exceed_a_verified_fleet(inst):
         assert all(cheap <= f for f in fleets)
     else:
         assert not fleets
+
+
+def test_continuous_bound_is_below_the_slotted_one(paper_path):
+    import dataclasses
+
+    from uavmilp import discretize, read_instance
+    from uavmilp.bounds import continuous_bound
+
+    paper = read_instance(paper_path)
+    for battery in (440, 880, 1320):
+        phys = dataclasses.replace(paper, battery_wh=battery)
+        cont, slotted = continuous_bound(phys), combinatorial_bound(discretize(phys))
+        assert cont is not None and 16 <= cont <= slotted
+    assert continuous_bound(paper) == 18 and combinatorial_bound(discretize(paper)) == 19
+    assert continuous_bound(dataclasses.replace(paper, mode="periodic")) is None

@@ -25,8 +25,13 @@ err upwards (:func:`uavmilp.energy.slots_upper`). Derivation (docs/bounds.md):
 
 from __future__ import annotations
 
-from .energy import slots_upper
+import math
+
+import numpy as np
+
+from .energy import REL_TOL, slots_upper
 from .instance import SlottedInstance
+from .physical import PhysicalInstance
 
 
 def sortie_cover_cap(instance: SlottedInstance) -> int:
@@ -39,11 +44,12 @@ def sortie_cover_cap(instance: SlottedInstance) -> int:
     return max(0, slots_upper(instance.battery - out - back, c_min, instance.battery))
 
 
-def uav_cover_capacity(slots: int, per_sortie: int, gap: int) -> int:
-    """cap(L): most of L consecutive slots one UAV can cover."""
+def uav_cover_capacity(slots: float, per_sortie: float, gap: float) -> float:
+    """cap(L): most of L consecutive slots (or minutes) one UAV can cover."""
     if per_sortie <= 0:
         return 0
-    best, s = 0, 1
+    best: float = 0
+    s = 1
     while True:
         value = min(s * per_sortie, slots - (s - 1) * gap)
         if value <= 0:
@@ -80,8 +86,47 @@ def combinatorial_bound(instance: SlottedInstance) -> int | None:
     bound = n
     if any(length > instance.direct_cover_slots(j, upper=True) for j in range(1, n + 1)):
         bound = n + 1
-    cap = uav_cover_capacity(length, c_cap, gap)
+    cap = int(uav_cover_capacity(length, c_cap, gap))  # whole slots in, whole slots out
     return max(bound, -(-n * length // cap))
 
 
-__all__ = ["combinatorial_bound", "sortie_cover_cap", "uav_cover_capacity"]
+def continuous_bound(physical: PhysicalInstance) -> int | None:
+    """A lower bound for the paper's continuous-time problem on a physical instance.
+
+    The capacity argument of :func:`combinatorial_bound` in minutes, with the
+    paper's flight-only travel energy (distance x travel power / speed) and
+    cover power: a sortie covers at most C = (E - cheapest flight out -
+    cheapest flight back) / cover power minutes, and between two sorties a UAV
+    is away at least G = 2 T_hop + T_charge. A slotted schedule of the
+    discretized instance is a continuous one, so this bounds its fleet too;
+    the difference to the slotted bound is what the slots cost.
+
+    Parameters
+    ----------
+    physical
+        A horizon-mode physical instance.
+
+    Returns
+    -------
+    int or None
+        The bound; None in periodic mode or when no sortie can cover at all.
+    """
+    if physical.mode != "horizon":
+        return None
+    p = physical.points_m
+    dist = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
+    wh_per_m = physical.travel_power_w / physical.speed_m_s / 3600.0
+    cover_wh_per_min = physical.cover_power_w / 60.0
+    e = physical.battery_wh * (1 + REL_TOL)  # a UAV may end a sortie at -eps
+    direct = (e - 2 * dist[0, 1:] * wh_per_m) / cover_wh_per_min  # minutes of a direct sortie, per subarea
+    c = (e - 2 * float(dist[0, 1:].min()) * wh_per_m) / cover_wh_per_min
+    if c <= 0:
+        return None
+    n, length = physical.subareas, physical.duration_min
+    gap = 2 * physical.slot_min + physical.charge_min
+    bound = n + 1 if bool((direct < length).any()) else n
+    cap = uav_cover_capacity(length, c, gap)
+    return max(bound, math.ceil(n * length / cap * (1 - 1e-12)))
+
+
+__all__ = ["combinatorial_bound", "continuous_bound", "sortie_cover_cap", "uav_cover_capacity"]

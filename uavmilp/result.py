@@ -228,6 +228,10 @@ class Result:
     stats
         Per-method statistics (:class:`CycleStats`, :class:`SparesStats`,
         :class:`MilpStats`) or None.
+    continuous_bound
+        Physical instances: a lower bound for the paper's continuous-time
+        problem (minutes, flight-only energies). It bounds the slotted fleet
+        too; how far it lies below ``bound`` is what the slots cost.
     """
 
     instance: str
@@ -244,6 +248,7 @@ class Result:
     report: Report | None = field(default=None, repr=False)
     message: str = ""
     stats: Stats | None = field(default=None, repr=False)
+    continuous_bound: int | None = None
 
     @property
     def additional_uavs(self) -> int | None:
@@ -279,6 +284,8 @@ class Result:
             "time_s": round(self.time_s, 6),
             "verified": self.verified,
         }
+        if self.continuous_bound is not None:
+            out["continuous_bound"] = self.continuous_bound
         if self.message:
             out["message"] = self.message
         if self.report is not None and not self.report.ok:
@@ -302,6 +309,10 @@ class Result:
             rows.append(("additional UAVs (beyond N)", self.additional_uavs))
         source = f" ({self.bound_source})" if self.bound_source is not None else ""
         rows.append(("proven lower bound", f"{self.bound if self.bound is not None else '-'}{source}"))
+        if self.continuous_bound is not None:
+            rows.append(
+                ("continuous-time bound", f"{self.continuous_bound}   (the paper's model in minutes, no slots)")
+            )
         gap = self.gap
         rows.append(("gap (UAVs - bound) / UAVs", "-" if gap is None else f"{100 * gap:.1f} %"))
         if self.certified:

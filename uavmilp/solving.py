@@ -15,7 +15,7 @@ from typing import IO
 
 import numpy as np
 
-from .bounds import combinatorial_bound
+from .bounds import combinatorial_bound, continuous_bound
 from .discretize import as_slotted
 from .energy import tolerance
 from .errors import InputError
@@ -24,6 +24,7 @@ from .heuristics.base import AnyInstance
 from .instance import SlottedInstance
 from .milp.params import MilpParams
 from .milp.solve import WarmStart, run_milp
+from .physical import PhysicalInstance
 from .progress import Clock, Progress
 from .result import BoundSource, Result, Stats, Status, Termination
 from .schedule import Schedule
@@ -112,7 +113,7 @@ def solve(
         raise InputError("params", params, f"MILP parameters and warm starts apply to method {EXACT!r} only")
     clock = clock or Clock()
     slot = as_slotted(instance)
-    return _make_result(slot, _heuristic_answer(heuristic, instance, slot), clock)
+    return _make_result(instance, slot, _heuristic_answer(heuristic, instance, slot), clock)
 
 
 def solve_milp(
@@ -131,7 +132,7 @@ def solve_milp(
     reporter = Progress(progress, clock)
     infeasible = _proven_infeasible(slot)
     if infeasible is not None:
-        return _make_result(slot, _Answer(EXACT, None, Termination.INFEASIBLE, infeasible=infeasible), clock)
+        return _make_result(instance, slot, _Answer(EXACT, None, Termination.INFEASIBLE, infeasible=infeasible), clock)
     warm = _user_warm_start(slot, warm_start) if warm_start is not None else None
     if warm is None and params.warm_start:
         with reporter.phase("warm start", "best verified heuristic schedule"):
@@ -140,7 +141,7 @@ def solve_milp(
     if warm is not None and warm.schedule.fleet <= bound and not params.force:
         msg = f"the {warm.method} schedule meets the combinatorial bound: optimal without a MILP solve"
         answer = _Answer(EXACT, warm.schedule, Termination.BOUND_MET, bound, BoundSource.COMBINATORIAL, message=msg)
-        return _make_result(slot, answer, clock)
+        return _make_result(instance, slot, answer, clock)
     try:
         out = run_milp(slot, params, warm, bound, slot.max_uavs, clock, reporter)
     except InputError:
@@ -151,11 +152,11 @@ def solve_milp(
         answer = _Answer(
             EXACT, None if warm is None else warm.schedule, term, bound, BoundSource.COMBINATORIAL, message=why
         )
-        return _make_result(slot, answer, clock)
+        return _make_result(instance, slot, answer, clock)
     answer = _Answer(
         EXACT, out.schedule, out.termination, out.bound, out.bound_source, out.infeasible, out.message, out.stats
     )
-    return _make_result(slot, answer, clock)
+    return _make_result(instance, slot, answer, clock)
 
 
 def _heuristic_answer(heuristic: Heuristic, instance: AnyInstance, slot: SlottedInstance) -> _Answer:
@@ -226,8 +227,9 @@ def _proven_infeasible(slot: SlottedInstance) -> str | None:
     return None
 
 
-def _make_result(slot: SlottedInstance, answer: _Answer, clock: Clock) -> Result:
+def _make_result(instance: AnyInstance, slot: SlottedInstance, answer: _Answer, clock: Clock) -> Result:
     """The one place a Result is built: verify, combine bounds, apply the status rule."""
+    continuous = continuous_bound(instance) if isinstance(instance, PhysicalInstance) else None
     bound, source = _best_bound(slot, answer)
     if answer.infeasible is not None:
         bound, source = None, None
@@ -247,6 +249,7 @@ def _make_result(slot: SlottedInstance, answer: _Answer, clock: Clock) -> Result
         report=report,
         message=message,
         stats=answer.stats,
+        continuous_bound=continuous,
     )
 
 
