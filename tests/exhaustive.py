@@ -1,7 +1,7 @@
 """An independent exhaustive search for the optimal fleet (horizon mode).
 
 It knows nothing of the MILP: it enumerates joint actions slot by slot over
-the per-UAV states of SPEC §3 (location, battery, charge slots owed), with
+the per-UAV states of the slot rules (docs/formats.md) (location, battery, charge slots owed), with
 identical UAVs kept as a sorted tuple, and remembers dead states. Use it only
 on tiny instances (N <= 3, T <= 10, a handful of UAVs).
 """

@@ -1,4 +1,4 @@
-"""A plain reference verifier, written from the SPEC §3 text and docs/verifier.md.
+"""A plain reference verifier, written from the rules in docs/formats.md and docs/verifier.md.
 
 It shares no code with ``uavmilp.verify``: it reads a schedule in its file form
 (action strings), steps every UAV action by action in plain Python, and answers

@@ -129,7 +129,7 @@ def test_mode_mismatch_is_an_input_error():
 
 
 def test_verify_cli_exit_codes(tmp_path, capsys):
-    """SPEC §7: 0 valid, 1 rule violations, 2 invalid input (nothing about rules)."""
+    """docs/formats.md: 0 valid, 1 rule violations, 2 invalid input (nothing about rules)."""
     import json
 
     from uavmilp import write_instance

@@ -1,7 +1,7 @@
 """Cheap combinatorial lower bounds on the fleet (no solver).
 
 Every bound here holds for every schedule the verifier accepts, so energy is
-compared with the one tolerance ε = 1e-9·E of SPEC §3 rule 5, and slot counts
+compared with the one tolerance ε = 1e-9·E of the energy rule of docs/formats.md, and slot counts
 err upwards (:func:`uavmilp.energy.slots_upper`). Derivation (docs/bounds.md):
 
 * A sortie leaves the station with at most E (a charge sets the battery to E,

@@ -1,4 +1,4 @@
-"""The only bridge from physical to slotted instances (SPEC §1).
+"""The only bridge from physical to slotted instances (docs/formats.md).
 
 It is conservative: a schedule valid in the slotted instance never uses more
 energy than the physical UAV has. Every rounding is listed in

@@ -1,4 +1,4 @@
-"""The one energy tolerance (SPEC §3 rule 5) and the comparisons built on it.
+"""The one energy tolerance (the energy rule of docs/formats.md) and the comparisons built on it.
 
 A battery may end an action as low as ``-tolerance(E)``, with
 ``tolerance(E) = REL_TOL * E``. The verifier, every bound, the state network and
@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 REL_TOL = 1e-9
-"""ε / E: the relative energy tolerance of SPEC §3 rule 5."""
+"""ε / E: the relative energy tolerance of the energy rule of docs/formats.md."""
 
 _FLOAT_SLACK = 1e-12  # relative slack for floating point in slot counts
 

@@ -1,4 +1,4 @@
-"""Slotted instances (SPEC §2): what the solvers and the verifier read.
+"""Slotted instances (docs/formats.md): what the solvers and the verifier read.
 
 `SlottedInstance` validates itself when it is built, as PyVRP's ``ProblemData``
 does. Parsing a JSON mapping is `instance_from_dict`; reading files lives in
@@ -133,7 +133,7 @@ class SlottedInstance:
 
     def direct_cover_slots(self, j: int, *, upper: bool = False) -> int:
         """D_j: covering slots of j on a direct 0->j->0 sortie, within the one
-        energy tolerance ε of SPEC §3 rule 5 (:mod:`uavmilp.energy`).
+        energy tolerance ε of the energy rule of docs/formats.md (:mod:`uavmilp.energy`).
 
         Parameters
         ----------
@@ -174,7 +174,7 @@ class SlottedInstance:
         return SlottedInstance(**data)
 
     def to_dict(self) -> dict[str, Any]:
-        """The SPEC §2 JSON mapping, with scalars where every entry is equal."""
+        """The JSON mapping of docs/formats.md, with scalars where every entry is equal."""
         c = self.cover[1:]
         cover: Any = float(c[0]) if np.all(c == c[0]) else [float(v) for v in c]
         off = self.move[~np.eye(self.subareas + 1, dtype=bool)]
@@ -210,7 +210,7 @@ def uniform_instance(
     Parameters
     ----------
     subareas, horizon, battery, cover_energy, move_energy, charge_slots, mode
-        The SPEC §2 fields, with scalar energies.
+        The fields of docs/formats.md, with scalar energies.
     name
         The name; by default one that spells out the parameters.
 
@@ -242,7 +242,7 @@ def uniform_instance(
 
 
 def instance_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> SlottedInstance:
-    """Parse the SPEC §2 JSON mapping; every flaw names its field and value.
+    """Parse the JSON mapping of docs/formats.md; every flaw names its field and value.
 
     Integers are checked first and the size guard's shape part runs before the
     move matrix is built, so a 200-byte file cannot make the parser allocate

@@ -1,4 +1,4 @@
-"""Physical instances (SPEC §1): what a user writes about the real area.
+"""Physical instances (docs/formats.md): what a user writes about the real area.
 
 The file form is ``uavmilp-physical/1``; see docs/physical-model.md for every
 field, its unit and the source of its default.

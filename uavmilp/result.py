@@ -29,7 +29,7 @@ from .verify import Report
 
 
 class Status(enum.StrEnum):
-    """What the answer is (SPEC §7 ``status``)."""
+    """What the answer is (``status`` in docs/formats.md)."""
 
     OPTIMAL = "optimal"
     FEASIBLE = "feasible"

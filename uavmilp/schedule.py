@@ -1,4 +1,4 @@
-"""Schedules (SPEC §3): one action per UAV per slot.
+"""Schedules (docs/formats.md): one action per UAV per slot.
 
 A schedule is stored as three integer arrays, so the verifier and the builders
 work on whole rows at once; the strings of the file format (``"cover:3"``,
@@ -85,7 +85,7 @@ class Schedule:
 
     @property
     def fleet(self) -> int:
-        """The UAVs the schedule uses (SPEC §3 rule 7 and the periodic paragraph).
+        """The UAVs the schedule uses (docs/formats.md, Fleet).
 
         Horizon mode: rows that move at least once. Periodic mode: every row of
         each successor cycle that contains a row ever away from the station (it
@@ -187,7 +187,7 @@ def format_action(kind: int, src: int, dst: int) -> str:
     return KIND_NAMES[kind]
 
 
-# The one spelling of each action (SPEC §3): plain ASCII decimal indices with no
+# The one spelling of each action (docs/formats.md): plain ASCII decimal indices with no
 # sign, space, underscore or leading zero, at most 9 digits (they must fit the
 # schedule's int32 arrays). Python's int() would accept " 1", "+1", "1_0" and
 # non-ASCII digits such as "١".
@@ -215,7 +215,7 @@ def parse_action(text: Any, where: str) -> tuple[int, int, int]:
     ------
     InputError
         Naming ``where`` and the text when it is not an action spelled exactly
-        as SPEC §3 writes it: "cover:0" (no subarea 0) and "move:i>i" (no
+        as docs/formats.md writes it: "cover:0" (no subarea 0) and "move:i>i" (no
         move) are refused too, as is an index of more than 9 digits.
     """
     if not isinstance(text, str):
@@ -238,7 +238,7 @@ def parse_action(text: Any, where: str) -> tuple[int, int, int]:
 
 
 def schedule_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> Schedule:
-    """Parse the SPEC §3 schedule mapping.
+    """Parse the docs/formats.md schedule mapping.
 
     Parameters
     ----------

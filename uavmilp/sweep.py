@@ -396,7 +396,7 @@ def canonical_instance(instance: SlottedInstance | PhysicalInstance) -> dict[str
     Parameters
     ----------
     instance
-        A slotted instance (its SPEC §2 mapping) or a physical one (all its fields).
+        A slotted instance (its file mapping) or a physical one (all its fields).
 
     Returns
     -------

@@ -1,4 +1,4 @@
-"""The schedule verifier (SPEC §3). It imports no solver.
+"""The schedule verifier (docs/formats.md). It imports no solver.
 
 It replays every UAV slot by slot, vectorised over UAVs, and collects every
 violation as (rule, UAV, slot, message) instead of stopping at the first.
@@ -98,7 +98,7 @@ class _Replay:
 
 
 def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
-    """Check every rule of SPEC §3 for the instance's mode.
+    """Check every rule of docs/formats.md for the instance's mode.
 
     Parameters
     ----------

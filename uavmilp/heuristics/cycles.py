@@ -104,7 +104,7 @@ def physical_setting(physical: PhysicalInstance) -> _Setting:
 
 
 def slotted_setting(instance: SlottedInstance) -> _Setting:
-    """Slots; T_hop = 1, T_charge = Tc, nearest = least move energy (SPEC §5)."""
+    """Slots; T_hop = 1, T_charge = Tc, nearest = least move energy (docs/heuristics.md)."""
     move = instance.move
 
     def metric_to(i: int, cand: np.ndarray) -> np.ndarray:

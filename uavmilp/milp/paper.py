@@ -102,7 +102,7 @@ def build_paper_model(
     mdl.fleet = pyo.Objective(expr=sum(mdl.x[m] for m in mdl.M), sense=pyo.minimize)
 
     def one_action_per_slot(mdl: Any, m: int, t: int) -> Any:
-        """Every UAV does exactly one thing per slot (SPEC §3)."""
+        """Every UAV does exactly one thing per slot (docs/formats.md)."""
         return starts_at(0, m, t) + sum(starts_at(j, m, t) for j in mdl.J) == 1
 
     mdl.one_action_per_slot = pyo.Constraint(mdl.M, mdl.T, rule=one_action_per_slot)
