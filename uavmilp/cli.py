@@ -340,7 +340,8 @@ def _generate(args: argparse.Namespace) -> int:
 
     check_writable(args.output, "--output")
     if args.family == "table2":
-        rows, cols = args.rows or 4, args.cols or 4
+        rows = 4 if args.rows is None else args.rows
+        cols = 4 if args.cols is None else args.cols
         data = table2(rows, cols, args.battery_wh, args.charge_min, args.slot_min, args.duration_min, args.mode)
         physical_from_dict(data)  # validate before writing
         write_atomic(args.output, dumps(data), "--output")
@@ -349,8 +350,8 @@ def _generate(args: argparse.Namespace) -> int:
     en = Energies(args.battery, args.cover, args.move_base, args.move_per_unit, args.step, args.charge_slots)
     inst = generate(
         args.family,
-        rows=args.rows or 3,
-        cols=args.cols or 3,
+        rows=3 if args.rows is None else args.rows,
+        cols=3 if args.cols is None else args.cols,
         n=args.n,
         side=args.side,
         horizon=args.horizon,

@@ -24,6 +24,7 @@ import numpy as np
 
 from .errors import InputError
 from .instance import SlottedInstance, uniform_instance
+from .limits import check_int, check_real
 from .physical import PHYSICAL_FORMAT
 
 FAMILIES = ("uniform-grid", "grid", "line", "random", "table2")
@@ -70,6 +71,9 @@ def generate(
     energies: Energies | None = None,
 ) -> SlottedInstance:
     en = energies or Energies()
+    for key, value, least in (("rows", rows, 1), ("cols", cols, 1), ("n", n, 1), ("horizon", horizon, 2)):
+        check_int(key, value, minimum=least)
+    check_real("side", side, 1e-9, 1e9)
     tag = f"P{horizon}" if mode == "periodic" else f"T{horizon}"
     if family == "uniform-grid":
         return uniform_instance(
@@ -105,6 +109,8 @@ def table2(
     mode: str = "horizon",
 ) -> dict[str, Any]:
     """A physical instance around Table II (docs/physical-model.md constants)."""
+    check_int("rows", rows, minimum=1)
+    check_int("cols", cols, minimum=1)
     for key, v in {"battery_wh": battery_wh, "slot_min": slot_min, "duration_min": duration_min}.items():
         if not (math.isfinite(v) and v > 0):
             raise InputError(key, v, "must be > 0")
