@@ -239,3 +239,19 @@ def test_no_resolution_gives_a_bound_above_the_optimum(inst, resolution):
         assert r.uavs == exact
     if r.status == "optimal":
         assert r.uavs == exact
+
+
+def test_auto_resolution_when_the_exact_network_does_not_fit():
+    # Exact network: 3,408 arcs; a memory limit of 2,000 arcs' worth makes uavmilp coarsen
+    # the energies to the finest step that fits, and solve the relaxed and conservative models.
+    inst = SlottedInstance(
+        2, 10, 7.3, (0.0, 1.1, 0.7), ((0.0, 1.3, 0.9), (1.3, 0.0, 0.45), (0.9, 0.45, 0.0)), 1, name="non-grid"
+    )
+    exact = solve_milp(inst, MilpParams(force=True))
+    assert exact.status == "optimal"
+    r = solve_milp(inst, MilpParams(force=True, memory_limit_gb=2000 * 1500 / 1e9))
+    assert r.stats.resolution_auto and r.stats.resolution == pytest.approx(0.35)
+    assert r.verified and r.uavs >= exact.uavs and r.bound <= exact.uavs
+    assert "two-sided discretisation at step 0.35" in r.message
+    off = solve_milp(inst, MilpParams(force=True, memory_limit_gb=2000 * 1500 / 1e9, auto_resolution=False))
+    assert off.termination == "too_large" and off.stats.resolution is None

@@ -200,11 +200,10 @@ class Aggregated:
         t0 = time.perf_counter()
         try:
             net = self.network(instance, spec, progress, clock, max_arcs)
-        except NetworkTooLarge as exc:
-            need = max(exc.arcs_so_far, max_arcs) * BYTES_PER_ARC / 1e9
+        except NetworkTooLarge:
             raise ModelTooLarge(
-                f"the {spec.kind} state network needs more than {max_arcs} arcs, over {need:.1f} GB "
-                f"(limit {memory_bytes / 1e9:.1f} GB)"
+                f"the {spec.kind} state network has more than {max_arcs:,} arcs: more than the memory limit "
+                f"of {memory_bytes / 1e9:.3g} GB at about {BYTES_PER_ARC} bytes per arc (--memory-limit)"
             ) from None
         network_s = time.perf_counter() - t0
         matrix = matrix_from_network(net, spec.fleet_bound, spec.max_fleet)

@@ -298,11 +298,13 @@ def choose_resolution(instance: SlottedInstance, max_arcs: float) -> float | Non
     """The finest energy step whose conservative and relaxed networks both fit in
     ``max_arcs`` arcs (estimated from their closures), or None.
 
-    Steps are the least cover energy divided or multiplied by powers of two, so
-    that covering slots stay whole numbers of steps where cover energies are equal.
+    Steps are the least cover energy divided by powers of two, so that covering
+    slots stay whole numbers of steps where cover energies are equal; a coarser
+    step would make covering free in the relaxed network, which then proves
+    nothing.
     """
     c = float(instance.cover[1:].min())
-    steps = [c / 2**k for k in range(6, -1, -1)] + [c * 2**k for k in range(1, 9)]
+    steps = [c / 2**k for k in range(6, -1, -1)]
     cap = int(max_arcs // instance.slots) + 1
     for r in steps:
         if all(

@@ -95,6 +95,9 @@ def run_milp(
                 progress.say(f"{built.message}: solving at the energy resolution {r:.6g} instead")
                 stats = dataclasses.replace(stats, resolution_auto=True)
                 return _two_sided(formulation, instance, params, warm, spec, r, stats, clock, progress)
+            why = "; no energy step down to the least cover energy fits the memory limit and the time left either"
+            reason = built.message.split("; the verified")[0]  # _keep_warm says again what stands
+            return _keep_warm(warm, built.bound, built.bound_source, built.termination, reason + why, built.stats)
         return built
     model, stats = built
     return _solve_model(model, spec, params, warm, bound, stats, clock, progress)
@@ -324,8 +327,9 @@ def _two_sided(
     if low.from_model and low.schedule is not None and verify(instance, low.schedule).ok:
         best = low.schedule if best is None or low.schedule.fleet < best.fleet else best  # it verifies: use it
     stats = dataclasses.replace(low.stats, relaxed_bound=low.bound)
+    proves = f"proves {bound}" if bound > spec.fleet_bound else f"proves nothing above the bound {spec.fleet_bound}"
     if best is not None and bound >= best.fleet and not params.force:
-        why = f"the relaxed model at step {r:.6g} proves {bound}, which a verified schedule meets"
+        why = f"the relaxed model at step {r:.6g} {proves}, which a verified schedule meets"
         from_model = warm is None or best is not warm.schedule
         return MilpOutcome(best, from_model, bound, BoundSource.RELAXED, Termination.BOUND_MET, None, why, stats)
     with progress.phase("conservative model", f"energy step {r:.6g}"):
@@ -340,7 +344,7 @@ def _two_sided(
     if high.schedule is not None and (best is None or high.schedule.fleet < best.fleet):
         best = high.schedule
     found = "nothing" if stats.conservative_uavs is None else f"{stats.conservative_uavs} UAVs"
-    why = f"two-sided discretisation at step {r:.6g}: the relaxed model proves {bound}, the conservative found {found}"
+    why = f"two-sided discretisation at step {r:.6g}: the relaxed model {proves}, the conservative found {found}"
     if high.message:
         why += f" ({high.message})"
     source = BoundSource.RELAXED if low.bound is not None and low.bound > spec.fleet_bound else low.bound_source
