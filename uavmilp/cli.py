@@ -50,6 +50,8 @@ def _add_milp_options(s: argparse.ArgumentParser) -> None:
             continue
         kind = {"float | None": float, "int | None": int, "float": float, "str": str, "str | None": str}[str(f.type)]
         extra: dict[str, Any] = {"choices": list(FORMULATIONS)} if f.name == "formulation" else {}
+        if "choices" in meta:
+            extra["choices"] = list(meta["choices"])
         metavar = {
             "time_limit_s": "S",
             "gap": "G",

@@ -152,7 +152,8 @@ class MilpStats:
 
     Times are wall-clock seconds; ``lp_bound`` is the LP relaxation's optimum
     rounded up and ``dual_bound`` HiGHS's final dual bound (unrounded), both of
-    the model that was solved (see ``resolution``). With a resolution, two
+    the model that was solved (see ``resolution``). ``descent`` lists the
+    fleets the feasibility descent tried and what HiGHS said of each. With a resolution, two
     models are solved (two-sided discretisation, docs/bounds.md): a relaxed
     one, whose optimum or bound ``relaxed_bound`` bounds the real instance,
     and a conservative one, whose schedule (``conservative_uavs``) verifies on
@@ -181,10 +182,14 @@ class MilpStats:
     warm_start_method: str | None = None
     warm_start_uavs: int | None = None
     warm_start_accepted: bool | None = None
+    search: str | None = None
+    descent: tuple[tuple[int, str], ...] = ()
     notes: tuple[str, ...] = ()
 
     def to_dict(self, subareas: int) -> dict[str, Any]:
-        out = {k: v for k, v in self.__dict__.items() if v is not None and k != "notes"}
+        out = {k: v for k, v in self.__dict__.items() if v is not None and k not in ("notes", "descent")}
+        if self.descent:
+            out["descent"] = [{"fleet": k, "outcome": o} for k, o in self.descent]
         if "dual_bound" in out:
             out["milp_dual_bound"] = out.pop("dual_bound")
         if self.notes:
@@ -361,6 +366,9 @@ def _stats_rows(stats: Stats | None, subareas: int) -> list[tuple[str, Any]]:
             )
         if stats.lp_bound is not None:
             rows.append(("LP bound (rounded up)", stats.lp_bound))
+        if stats.descent:
+            steps = ", ".join(f"{k}: {o.replace('_', ' ')}" for k, o in stats.descent)
+            rows.append(("descent (fleet: outcome)", steps))
         phases = [
             (name, value)
             for name, value in (

@@ -24,7 +24,7 @@ import scipy.sparse as sp
 
 from ..instance import SlottedInstance
 from ..progress import Clock, Progress
-from ..schedule import COVER
+from ..schedule import COVER, MOVE
 from .formulation import BuildSpec, BuiltModel, ModelTooLarge, NoCoverArc
 from .highs import MatrixModel
 from .network import Network, NetworkTooLarge, build_network, decompose, schedule_flow
@@ -229,6 +229,8 @@ class Aggregated:
             network_states=len(net.states),
             network_arcs=net.arcs,
             network_s=round(network_s, 4),
+            search_cost=np.append((net.arc_kind == MOVE).astype(float), 0.0),
+            capped_columns=np.arange(net.arcs + 1),
         )
 
     def pyomo_model(self, instance: SlottedInstance, spec: BuildSpec) -> Any:

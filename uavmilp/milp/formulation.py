@@ -85,6 +85,13 @@ class BuiltModel:
         Size facts for the statistics.
     highs_options
         HiGHS options the model needs (tolerances).
+    search_cost
+        The objective of the feasibility descent (with the fleet fixed): the
+        number of moves, which makes the LP far less degenerate than the flat
+        fleet objective. None: the model only supports the plain search.
+    capped_columns
+        Columns no larger than the fleet (arc flows): the descent bounds them
+        by the fleet it tries, which HiGHS's propagation needs.
     """
 
     matrix: MatrixModel
@@ -97,6 +104,8 @@ class BuiltModel:
     network_arcs: int | None = None
     network_s: float | None = None
     highs_options: tuple[tuple[str, float], ...] = ()
+    search_cost: np.ndarray | None = None
+    capped_columns: np.ndarray | None = None
 
 
 @runtime_checkable

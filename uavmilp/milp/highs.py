@@ -189,8 +189,10 @@ class MipRun:
     nodes: int
 
 
-def solve_mip(h: highspy.Highs, time_limit_s: float, gap: float | None, progress: Progress) -> MipRun:
-    """Run the search in ``h`` with incumbent / bound progress lines."""
+def solve_mip(
+    h: highspy.Highs, time_limit_s: float, gap: float | None, progress: Progress, objective: str = "fleet"
+) -> MipRun:
+    """Run the search in ``h`` with incumbent / bound progress lines (of ``objective``)."""
     if math.isfinite(time_limit_s):
         h.setOptionValue("time_limit", max(1e-3, float(time_limit_s)))
     if gap is not None:
@@ -205,7 +207,7 @@ def solve_mip(h: highspy.Highs, time_limit_s: float, gap: float | None, progress
             last[0] = now
             inc = "-" if not math.isfinite(out.mip_primal_bound) else f"{out.mip_primal_bound:g}"
             bnd = "-" if not math.isfinite(out.mip_dual_bound) else f"{out.mip_dual_bound:.3f}"
-            progress.say(f"incumbent {inc}  bound {bnd}  nodes {out.mip_node_count}")
+            progress.say(f"{objective}: incumbent {inc}  bound {bnd}  nodes {out.mip_node_count}")
 
     h.cbMipImprovingSolution.subscribe(report)
     h.cbMipInterrupt.subscribe(report)

@@ -311,4 +311,5 @@ class Paper:
             proves_infeasible=True,
             # the battery rows are in units of E: keep HiGHS's slack below the verifier's ε
             highs_options=(("mip_feasibility_tolerance", REL_TOL / 10), ("primal_feasibility_tolerance", REL_TOL / 10)),
+            search_cost=np.array([1.0 if name == "y" else 0.0 for name, _ in keys]),
         )

@@ -57,6 +57,11 @@ class MilpParams:
     memory_limit_gb
         Largest estimated model memory to build (a policy; raise it on a big
         machine).
+    search
+        ``descent``: fix the fleet at the proven bound and ask HiGHS for any
+        schedule (with as few moves as it finds); if it proves none exists,
+        the bound rises by one, and so on up to the incumbent. ``min-fleet``:
+        HiGHS minimises the fleet from the warm start.
     export
         Write the model that is solved to this file before the search
         (``.lp`` or ``.mps``, by Pyomo), for inspection or other solvers.
@@ -104,6 +109,14 @@ class MilpParams:
         default=4.0, metadata=_opt("--memory-limit", "largest estimated model memory to build, in GB (default: 4)")
     )
 
+    search: str = field(
+        default="descent",
+        metadata=_opt(
+            "--search",
+            "descent: is there a schedule with F = bound, bound + 1, ...? (default); min-fleet: HiGHS minimises F",
+            choices=("descent", "min-fleet"),
+        ),
+    )
     export: str | None = field(
         default=None, metadata=_opt("--export", "write the model to this .lp or .mps file before solving")
     )
@@ -122,6 +135,8 @@ class MilpParams:
             raise InputError("threads", self.threads, "must be an integer >= 1")
         if not isinstance(self.formulation, str):
             raise InputError("formulation", self.formulation, "must be the name of a formulation")
+        if self.search not in ("descent", "min-fleet"):
+            raise InputError("search", self.search, 'must be "descent" or "min-fleet"')
         if self.export is not None and not str(self.export).lower().endswith((".lp", ".mps")):
             raise InputError("export", self.export, "must end in .lp or .mps")
         for name in ("auto_resolution", "warm_start", "symmetry", "force", "verbose"):

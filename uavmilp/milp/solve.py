@@ -12,8 +12,12 @@ exception.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from ..errors import InputError
 from ..instance import SlottedInstance
@@ -229,11 +233,14 @@ def _search(
     progress: Progress,
 ) -> MilpOutcome:
     """Branch and bound in HiGHS, then what its answer proves."""
+    if params.search == "descent" and model.search_cost is not None and model.matrix.fleet_cut_row is not None:
+        return _descend(h, model, spec, params, warm, bound, source, stats, clock, progress)
     t0 = time.perf_counter()
     with progress.phase("search"):
         run = solve_mip(h, clock.left(), params.gap, progress)  # type: ignore[arg-type]
     stats = dataclasses.replace(
         stats,
+        search="min-fleet",
         search_s=round(time.perf_counter() - t0, 4),
         dual_bound=run.dual_bound,
         nodes=run.nodes,
@@ -349,3 +356,63 @@ def _two_sided(
         why += f" ({high.message})"
     source = BoundSource.RELAXED if low.bound is not None and low.bound > spec.fleet_bound else low.bound_source
     return MilpOutcome(best, True, bound, source, high.termination, None, why, stats)
+
+
+def _fix_fleet(h: Any, model: BuiltModel, k: int) -> None:
+    """Fleet exactly k (the cut row), and every capped column at most k."""
+    cut = model.matrix.fleet_cut_row
+    assert cut is not None
+    h.changeRowBounds(cut, float(k), float(k))
+    cols = model.capped_columns
+    if cols is not None and len(cols):
+        upper = np.minimum(model.matrix.col_upper[cols], float(k))
+        h.changeColsBounds(len(cols), cols.astype(np.int32), model.matrix.col_lower[cols], upper)
+
+
+def _descend(
+    h: Any,
+    model: BuiltModel,
+    spec: BuildSpec,
+    params: MilpParams,
+    warm: WarmStart | None,
+    bound: int,
+    source: BoundSource,
+    stats: MilpStats,
+    clock: Clock,
+    progress: Progress,
+) -> MilpOutcome:
+    """Feasibility descent: is there a schedule with F = k, for k = bound, bound + 1, ...
+    below the incumbent? The first k with one is optimal (all below are proven empty)."""
+    # A verified fleet needs no second look, unless forced (then the model's own schedule is wanted).
+    ends = [] if warm is None else [warm.schedule.fleet + (1 if params.force else 0)]
+    if spec.max_fleet is not None:
+        ends.append(spec.max_fleet + 1)
+    upper = min(ends) if ends else math.inf
+    cost = model.search_cost
+    assert cost is not None
+    h.changeColsCost(len(cost), np.arange(len(cost), dtype=np.int32), cost)
+    h.setOptionValue("mip_max_improving_sols", 1)  # any schedule answers the question
+    t0, k, steps, run = time.perf_counter(), bound, [], None
+    while k < upper and not clock.expired():
+        _fix_fleet(h, model, k)
+        with progress.phase(f"fleet {k}", f"is there a schedule with {k} UAVs?"):
+            run = solve_mip(h, clock.left(), None, progress, objective="moves")
+        steps.append((k, "found" if run.x is not None else str(run.termination)))
+        if run.x is not None or run.termination != Termination.INFEASIBLE:
+            break
+        k += 1
+        if model.gives_bounds:  # k - 1 UAVs proven too few for the real instance
+            bound, source = k, BoundSource.DESCENT
+    stats = dataclasses.replace(
+        stats, search="descent", descent=tuple(steps), search_s=round(time.perf_counter() - t0, 4)
+    )
+    if run is not None:
+        stats = dataclasses.replace(stats, nodes=run.nodes, highs_status=run.highs_status)
+    if run is not None and run.x is not None:
+        return MilpOutcome(model.decode(run.x), True, bound, source, Termination.OPTIMAL, None, "", stats)
+    if warm is None and spec.max_fleet is not None and k > spec.max_fleet and model.proves_infeasible:
+        why = f"HiGHS proved that no schedule has at most {spec.max_fleet} UAVs"
+        return MilpOutcome(None, False, None, None, Termination.INFEASIBLE, why, why, stats)
+    term = Termination.BOUND_MET if k >= upper else (run.termination if run is not None else Termination.TIME_LIMIT)
+    why = "every smaller fleet is proven impossible" if k >= upper else f"open at {k} UAVs when the search stopped"
+    return _keep_warm(warm, bound, source, term, why, stats)
