@@ -35,6 +35,19 @@ COMBINATORIAL = BoundSource.COMBINATORIAL
 
 
 @dataclass(frozen=True)
+class _Run:
+    """What every step of one run reads: the instance, the formulation, the
+    parameters, the verified warm start, the clock and the progress lines."""
+
+    instance: SlottedInstance
+    formulation: Formulation
+    params: MilpParams
+    warm: WarmStart | None
+    clock: Clock
+    progress: Progress
+
+
+@dataclass(frozen=True)
 class WarmStart:
     """A verified schedule to start from, and the method that made it."""
 
@@ -89,39 +102,36 @@ def run_milp(
         memory_bytes=params.memory_limit_gb * 1e9,
         symmetry=params.symmetry,
     )
+    run = _Run(instance, formulation, params, warm, clock, progress)
     if params.resolution is not None:
-        return _two_sided(formulation, instance, params, warm, spec, params.resolution, stats, clock, progress)
-    built = _build(formulation, instance, spec, warm, stats, clock, progress)
+        return _two_sided(run, spec, params.resolution, stats)
+    built = _build(run, spec, stats)
     if isinstance(built, MilpOutcome):
         if built.termination == Termination.TOO_LARGE and params.auto_resolution and formulation.energy_grid:
-            r = _auto_resolution(instance, params, clock)
-            if r is not None:
-                progress.say(f"{built.message}: solving at the energy resolution {r:.6g} instead")
-                stats = dataclasses.replace(stats, resolution_auto=True)
-                return _two_sided(formulation, instance, params, warm, spec, r, stats, clock, progress)
-            why = "; no energy step down to the least cover energy fits the memory limit and the time left either"
-            reason = built.message.split("; the verified")[0]  # _keep_warm says again what stands
-            return _keep_warm(warm, built.bound, built.bound_source, built.termination, reason + why, built.stats)
+            return _coarsened(run, spec, stats, built)
         return built
     model, stats = built
-    return _solve_model(model, spec, params, warm, bound, stats, clock, progress)
+    return _solve_model(run, model, spec, stats)
 
 
-def _solve_model(
-    model: BuiltModel,
-    spec: BuildSpec,
-    params: MilpParams,
-    warm: WarmStart | None,
-    bound: int,
-    stats: MilpStats,
-    clock: Clock,
-    progress: Progress,
-) -> MilpOutcome:
+def _coarsened(run: _Run, spec: BuildSpec, stats: MilpStats, too_large: MilpOutcome) -> MilpOutcome:
+    """The exact network does not fit: a two-sided discretisation at an automatic step."""
+    r = _auto_resolution(run.instance, run.params, run.clock)
+    if r is None:
+        why = "; no energy step down to the least cover energy fits the memory limit and the time left either"
+        reason = too_large.message.split("; the verified")[0]  # _keep_warm says again what stands
+        return _keep_warm(run.warm, too_large.bound, too_large.bound_source, too_large.termination, reason + why, stats)
+    run.progress.say(f"{too_large.message}: solving at the energy resolution {r:.6g} instead")
+    return _two_sided(run, spec, r, dataclasses.replace(stats, resolution_auto=True))
+
+
+def _solve_model(run: _Run, model: BuiltModel, spec: BuildSpec, stats: MilpStats) -> MilpOutcome:
     """Export (if asked), then hand-off, bound and search."""
-    if params.export is not None and model.pyomo_model is not None:
-        with progress.phase("export", params.export):
-            model.pyomo_model().write(params.export, io_options={"symbolic_solver_labels": True})
-    return _solve_built(model, spec, params, warm, bound, stats, clock, progress)
+    export = run.params.export
+    if export is not None and model.pyomo_model is not None:
+        with run.progress.phase("export", export):
+            model.pyomo_model().write(export, io_options={"symbolic_solver_labels": True})
+    return _solve_built(run, model, spec, spec.fleet_bound, stats)
 
 
 def _keep_warm(
@@ -139,20 +149,13 @@ def _keep_warm(
     return MilpOutcome(schedule, False, bound, source if bound is not None else None, termination, None, message, stats)
 
 
-def _build(
-    formulation: Formulation,
-    instance: SlottedInstance,
-    spec: BuildSpec,
-    warm: WarmStart | None,
-    stats: MilpStats,
-    clock: Clock,
-    progress: Progress,
-) -> tuple[BuiltModel, MilpStats] | MilpOutcome:
+def _build(run: _Run, spec: BuildSpec, stats: MilpStats) -> tuple[BuiltModel, MilpStats] | MilpOutcome:
     """The model, or the outcome that ends the run (proof, too large, out of time)."""
     t0 = time.perf_counter()
+    warm = run.warm
     try:
-        with progress.phase("build", f"{spec.kind} model"):
-            model = formulation.build(instance, spec, progress, clock)
+        with run.progress.phase("build", f"{spec.kind} model"):
+            model = run.formulation.build(run.instance, spec, run.progress, run.clock)
     except NoCoverArc as exc:
         if spec.kind == "exact":
             reason = f"{exc}: no schedule can cover it"
@@ -176,17 +179,9 @@ def _build(
     return model, stats
 
 
-def _solve_built(
-    model: BuiltModel,
-    spec: BuildSpec,
-    params: MilpParams,
-    warm: WarmStart | None,
-    bound: int,
-    stats: MilpStats,
-    clock: Clock,
-    progress: Progress,
-) -> MilpOutcome:
+def _solve_built(run: _Run, model: BuiltModel, spec: BuildSpec, bound: int, stats: MilpStats) -> MilpOutcome:
     """Hand-off, LP bound, the shortcut when the warm start meets it, search."""
+    params, warm, clock, progress = run.params, run.warm, run.clock, run.progress
     t0 = time.perf_counter()
     h = load_highs(model.matrix, params.threads, params.verbose)
     for name, value in model.highs_options:
@@ -217,44 +212,36 @@ def _solve_built(
     if clock.expired():
         why = "the time limit is spent before the search"
         return _keep_warm(warm, bound, source, Termination.TIME_LIMIT, why, stats)
-    return _search(h, model, spec, params, warm, bound, source, stats, clock, progress)
+    return _search(run, h, model, spec, bound, source, stats)
 
 
 def _search(
-    h: object,
-    model: BuiltModel,
-    spec: BuildSpec,
-    params: MilpParams,
-    warm: WarmStart | None,
-    bound: int,
-    source: BoundSource,
-    stats: MilpStats,
-    clock: Clock,
-    progress: Progress,
+    run: _Run, h: Any, model: BuiltModel, spec: BuildSpec, bound: int, source: BoundSource, stats: MilpStats
 ) -> MilpOutcome:
     """Branch and bound in HiGHS, then what its answer proves."""
+    params, warm, clock, progress = run.params, run.warm, run.clock, run.progress
     if params.search == "descent" and model.search_cost is not None and model.matrix.fleet_cut_row is not None:
-        return _descend(h, model, spec, params, warm, bound, source, stats, clock, progress)
+        return _descend(run, h, model, spec, bound, source, stats)
     t0 = time.perf_counter()
     with progress.phase("search"):
-        run = solve_mip(h, clock.left(), params.gap, progress)  # type: ignore[arg-type]
+        mip = solve_mip(h, clock.left(), params.gap, progress)
     stats = dataclasses.replace(
         stats,
         search="min-fleet",
         search_s=round(time.perf_counter() - t0, 4),
-        dual_bound=run.dual_bound,
-        nodes=run.nodes,
-        highs_status=run.highs_status,
+        dual_bound=mip.dual_bound,
+        nodes=mip.nodes,
+        highs_status=mip.highs_status,
     )
     if not model.gives_bounds:  # a conservative model proves nothing about the instance
         bound, source = spec.fleet_bound, BoundSource.COMBINATORIAL
     else:
-        dual = ceil_bound(run.dual_bound)
-        if run.termination == Termination.OPTIMAL and run.objective is not None:
-            dual = ceil_bound(run.objective)
+        dual = ceil_bound(mip.dual_bound)
+        if mip.termination == Termination.OPTIMAL and mip.objective is not None:
+            dual = ceil_bound(mip.objective)
         if dual is not None and dual >= bound:
             bound, source = dual, BoundSource.MILP
-    if run.termination == Termination.INFEASIBLE:
+    if mip.termination == Termination.INFEASIBLE:
         if model.proves_infeasible:
             reason = f"HiGHS proved that no schedule has at most {spec.max_fleet} UAVs"
             if spec.max_fleet is None:
@@ -262,13 +249,13 @@ def _search(
             return MilpOutcome(None, False, None, None, Termination.INFEASIBLE, reason, reason, stats)
         why = f"the model at resolution {spec.resolution} is infeasible; that proves nothing"
         return _keep_warm(warm, bound, source, Termination.UNSUPPORTED, why, stats)
-    if run.x is None:
-        why = f"HiGHS ended with {run.highs_status} and no solution"
-        return _keep_warm(warm, bound, source, run.termination, why, stats)
-    schedule = model.decode(run.x)
+    if mip.x is None:
+        why = f"HiGHS ended with {mip.highs_status} and no solution"
+        return _keep_warm(warm, bound, source, mip.termination, why, stats)
+    schedule = model.decode(mip.x)
     if warm is not None and schedule.fleet > warm.schedule.fleet:  # HiGHS kept a worse incumbent than the start
-        return _keep_warm(warm, bound, source, run.termination, "HiGHS found no better schedule", stats)
-    return MilpOutcome(schedule, True, bound, source, run.termination, None, "", stats)
+        return _keep_warm(warm, bound, source, mip.termination, "HiGHS found no better schedule", stats)
+    return MilpOutcome(schedule, True, bound, source, mip.termination, None, "", stats)
 
 
 ARCS_PER_SECOND = 5_000  # a policy: the largest network worth building per second of the time limit
@@ -286,47 +273,27 @@ def _auto_resolution(instance: SlottedInstance, params: MilpParams, clock: Clock
     return choose_resolution(instance, max_arcs)
 
 
-def _one_side(
-    formulation: Formulation,
-    instance: SlottedInstance,
-    params: MilpParams,
-    warm: WarmStart | None,
-    spec: BuildSpec,
-    stats: MilpStats,
-    clock: Clock,
-    progress: Progress,
-) -> MilpOutcome:
-    """One model of the two-sided discretisation, built and solved within ``clock``."""
-    built = _build(formulation, instance, spec, warm, stats, clock, progress)
+def _one_side(run: _Run, spec: BuildSpec, stats: MilpStats) -> MilpOutcome:
+    """One model of the two-sided discretisation, built and solved within the run's clock."""
+    built = _build(run, spec, stats)
     if isinstance(built, MilpOutcome):
         return built
     model, stats = built
-    return _solve_model(model, spec, params, warm, spec.fleet_bound, stats, clock, progress)
+    return _solve_model(run, model, spec, stats)
 
 
-def _two_sided(
-    formulation: Formulation,
-    instance: SlottedInstance,
-    params: MilpParams,
-    warm: WarmStart | None,
-    spec: BuildSpec,
-    r: float,
-    stats: MilpStats,
-    clock: Clock,
-    progress: Progress,
-) -> MilpOutcome:
+def _two_sided(run: _Run, spec: BuildSpec, r: float, stats: MilpStats) -> MilpOutcome:
     """Relaxed model for the bound, conservative model for the schedule, at step ``r``.
 
     The relaxed model (consumptions rounded down, E + ε up) holds every schedule the
     verifier accepts, so its optimum and bounds bound the real instance; the conservative
     one (consumptions up, E down) has only schedules that verify. Certified when they meet.
     """
+    instance, params, warm, progress = run.instance, run.params, run.warm, run.progress
     stats = dataclasses.replace(stats, resolution=r)
     with progress.phase("relaxed model", f"energy step {r:.6g}"):
-        low = _one_side(
-            formulation, instance, params, warm, dataclasses.replace(spec, kind="relaxed", resolution=r),
-            stats, clock.sub(0.5), progress,
-        )  # fmt: skip
+        half = dataclasses.replace(run, clock=run.clock.sub(0.5))
+        low = _one_side(half, dataclasses.replace(spec, kind="relaxed", resolution=r), stats)
     if low.infeasible is not None:
         return low  # a relaxation without a schedule proves the instance has none
     bound = max(spec.fleet_bound, low.bound or spec.fleet_bound)
@@ -340,10 +307,7 @@ def _two_sided(
         from_model = warm is None or best is not warm.schedule
         return MilpOutcome(best, from_model, bound, BoundSource.RELAXED, Termination.BOUND_MET, None, why, stats)
     with progress.phase("conservative model", f"energy step {r:.6g}"):
-        high = _one_side(
-            formulation, instance, params, warm,
-            dataclasses.replace(spec, kind="conservative", resolution=r, fleet_bound=bound), stats, clock, progress,
-        )  # fmt: skip
+        high = _one_side(run, dataclasses.replace(spec, kind="conservative", resolution=r, fleet_bound=bound), stats)
     own = high.schedule if high.from_model else None  # not the warm start standing in
     stats = dataclasses.replace(
         high.stats, relaxed_bound=low.bound, conservative_uavs=None if own is None else own.fleet
@@ -370,19 +334,11 @@ def _fix_fleet(h: Any, model: BuiltModel, k: int) -> None:
 
 
 def _descend(
-    h: Any,
-    model: BuiltModel,
-    spec: BuildSpec,
-    params: MilpParams,
-    warm: WarmStart | None,
-    bound: int,
-    source: BoundSource,
-    stats: MilpStats,
-    clock: Clock,
-    progress: Progress,
+    run: _Run, h: Any, model: BuiltModel, spec: BuildSpec, bound: int, source: BoundSource, stats: MilpStats
 ) -> MilpOutcome:
     """Feasibility descent: is there a schedule with F = k, for k = bound, bound + 1, ...
     below the incumbent? The first k with one is optimal (all below are proven empty)."""
+    params, warm, clock, progress = run.params, run.warm, run.clock, run.progress
     # A verified fleet needs no second look, unless forced (then the model's own schedule is wanted).
     ends = [] if warm is None else [warm.schedule.fleet + (1 if params.force else 0)]
     if spec.max_fleet is not None:
@@ -392,13 +348,13 @@ def _descend(
     assert cost is not None
     h.changeColsCost(len(cost), np.arange(len(cost), dtype=np.int32), cost)
     h.setOptionValue("mip_max_improving_sols", 1)  # any schedule answers the question
-    t0, k, steps, run = time.perf_counter(), bound, [], None
+    t0, k, steps, mip = time.perf_counter(), bound, [], None
     while k < upper and not clock.expired():
         _fix_fleet(h, model, k)
         with progress.phase(f"fleet {k}", f"is there a schedule with {k} UAVs?"):
-            run = solve_mip(h, clock.left(), None, progress, objective="moves")
-        steps.append((k, "found" if run.x is not None else str(run.termination)))
-        if run.x is not None or run.termination != Termination.INFEASIBLE:
+            mip = solve_mip(h, clock.left(), None, progress, objective="moves")
+        steps.append((k, "found" if mip.x is not None else str(mip.termination)))
+        if mip.x is not None or mip.termination != Termination.INFEASIBLE:
             break
         k += 1
         if model.gives_bounds:  # k - 1 UAVs proven too few for the real instance
@@ -406,13 +362,13 @@ def _descend(
     stats = dataclasses.replace(
         stats, search="descent", descent=tuple(steps), search_s=round(time.perf_counter() - t0, 4)
     )
-    if run is not None:
-        stats = dataclasses.replace(stats, nodes=run.nodes, highs_status=run.highs_status)
-    if run is not None and run.x is not None:
-        return MilpOutcome(model.decode(run.x), True, bound, source, Termination.OPTIMAL, None, "", stats)
+    if mip is not None:
+        stats = dataclasses.replace(stats, nodes=mip.nodes, highs_status=mip.highs_status)
+    if mip is not None and mip.x is not None:
+        return MilpOutcome(model.decode(mip.x), True, bound, source, Termination.OPTIMAL, None, "", stats)
     if warm is None and spec.max_fleet is not None and k > spec.max_fleet and model.proves_infeasible:
         why = f"HiGHS proved that no schedule has at most {spec.max_fleet} UAVs"
         return MilpOutcome(None, False, None, None, Termination.INFEASIBLE, why, why, stats)
-    term = Termination.BOUND_MET if k >= upper else (run.termination if run is not None else Termination.TIME_LIMIT)
+    term = Termination.BOUND_MET if k >= upper else (mip.termination if mip is not None else Termination.TIME_LIMIT)
     why = "every smaller fleet is proven impossible" if k >= upper else f"open at {k} UAVs when the search stopped"
     return _keep_warm(warm, bound, source, term, why, stats)
