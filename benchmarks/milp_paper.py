@@ -40,6 +40,32 @@ def row(inst, time_limit, cle_start=True, **opts):
     }
 
 
+def three_subarea_cases():
+    """3 subareas with distance-priced moves or mixed cover energies, T = 12 and 16."""
+    from uavmilp.generate import generate
+
+    out = []
+    for horizon in (12, 16):
+        line = generate("line", n=3, horizon=horizon)
+        out += [line, generate("random", n=3, seed=1, horizon=horizon)]
+        out.append(line.with_changes(cover_energy=(0.0, 1.0, 2.0, 3.0), name=f"line-3-mixed-T{horizon}"))
+    return out
+
+
+def search_row(inst, time_limit, search):
+    params = MilpParams(formulation="paper", force=True, time_limit_s=time_limit, threads=1, search=search)
+    r = solve_milp(inst, params)
+    return {
+        "instance": inst.name,
+        "search": search,
+        "status": str(r.status),
+        "milp": r.uavs,
+        "bound": r.bound,
+        "seconds": round(r.time_s, 2),
+        "descent": " ".join(f"{k}:{o}" for k, o in r.stats.descent),
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--time-limit", type=float, default=120.0)
@@ -78,6 +104,9 @@ def main() -> None:
             )
     print("\n## What the warm start and the symmetry breakers change\n")
     print(pd.DataFrame(abl).to_markdown(index=False))
+    rows = [search_row(i, 60.0, s) for i in three_subarea_cases() for s in ("descent", "min-fleet")]
+    print("\n## 3 subareas, distance moves or mixed covers: feasibility descent vs minimising F (60 s, 1 thread)\n")
+    print(pd.DataFrame(rows).to_markdown(index=False))
 
 
 if __name__ == "__main__":
