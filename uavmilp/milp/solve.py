@@ -333,42 +333,134 @@ def _fix_fleet(h: Any, model: BuiltModel, k: int) -> None:
         h.changeColsBounds(len(cols), cols.astype(np.int32), model.matrix.col_lower[cols], upper)
 
 
+PROBE_SHARE = 0.15  # of the time left, for each upward probe (a better schedule is usually found in seconds)
+
+
 def _descend(
     run: _Run, h: Any, model: BuiltModel, spec: BuildSpec, bound: int, source: BoundSource, stats: MilpStats
 ) -> MilpOutcome:
-    """Feasibility descent: is there a schedule with F = k, for k = bound, bound + 1, ...
-    below the incumbent? The first k with one is optimal (all below are proven empty)."""
-    params, warm, clock, progress = run.params, run.warm, run.clock, run.progress
-    # A verified fleet needs no second look, unless forced (then the model's own schedule is wanted).
-    ends = [] if warm is None else [warm.schedule.fleet + (1 if params.force else 0)]
-    if spec.max_fleet is not None:
-        ends.append(spec.max_fleet + 1)
-    upper = min(ends) if ends else math.inf
-    cost = model.search_cost
-    assert cost is not None
-    h.changeColsCost(len(cost), np.arange(len(cost), dtype=np.int32), cost)
-    h.setOptionValue("mip_max_improving_sols", 1)  # any schedule answers the question
-    t0, k, steps, mip = time.perf_counter(), bound, [], None
-    while k < upper and not clock.expired():
-        _fix_fleet(h, model, k)
-        with progress.phase(f"fleet {k}", f"is there a schedule with {k} UAVs?"):
-            mip = solve_mip(h, clock.left(), None, progress, objective="moves")
-        steps.append((k, "found" if mip.x is not None else str(mip.termination)))
-        if mip.x is not None or mip.termination != Termination.INFEASIBLE:
-            break
-        k += 1
-        if model.gives_bounds:  # k - 1 UAVs proven too few for the real instance
-            bound, source = k, BoundSource.DESCENT
+    """Feasibility descent (docs/formulation.md): is there a schedule with F = k?
+
+    1. k = bound with half the time left: a schedule is optimal; a proof that none
+       exists raises the bound by one, and the step repeats.
+    2. If it stays open: short probes at k + 1, k + 2, ... below the incumbent, which
+       usually find a better schedule in seconds.
+    3. What is left: HiGHS minimises F between the bound and the incumbent, whose
+       dual bound (root cuts, branching) can prove what the fixed-fleet runs could not.
+    """
+    d = _Descent(run, h, model, spec, bound, source)
+    t0 = time.perf_counter()
+    d.prove()
+    if not d.closed():
+        d.probe()
+    if not d.closed() and not run.clock.expired():
+        d.minimise()
     stats = dataclasses.replace(
-        stats, search="descent", descent=tuple(steps), search_s=round(time.perf_counter() - t0, 4)
+        stats, search="descent", descent=tuple(d.steps), search_s=round(time.perf_counter() - t0, 4)
     )
-    if mip is not None:
-        stats = dataclasses.replace(stats, nodes=mip.nodes, highs_status=mip.highs_status)
-    if mip is not None and mip.x is not None:
-        return MilpOutcome(model.decode(mip.x), True, bound, source, Termination.OPTIMAL, None, "", stats)
-    if warm is None and spec.max_fleet is not None and k > spec.max_fleet and model.proves_infeasible:
-        why = f"HiGHS proved that no schedule has at most {spec.max_fleet} UAVs"
-        return MilpOutcome(None, False, None, None, Termination.INFEASIBLE, why, why, stats)
-    term = Termination.BOUND_MET if k >= upper else (mip.termination if mip is not None else Termination.TIME_LIMIT)
-    why = "every smaller fleet is proven impossible" if k >= upper else f"open at {k} UAVs when the search stopped"
-    return _keep_warm(warm, bound, source, term, why, stats)
+    if d.last is not None:
+        stats = dataclasses.replace(stats, nodes=d.last.nodes, highs_status=d.last.highs_status)
+    return d.outcome(stats)
+
+
+class _Descent:
+    """State of one feasibility descent: the bound, the incumbent, the steps."""
+
+    def __init__(self, run: _Run, h: Any, model: BuiltModel, spec: BuildSpec, bound: int, source: BoundSource) -> None:
+        self.run, self.h, self.model, self.spec = run, h, model, spec
+        self.bound, self.source = bound, source
+        warm = run.warm
+        # A verified fleet needs no second look, unless forced (then the model's own schedule is wanted).
+        ends = [] if warm is None else [warm.schedule.fleet + (1 if run.params.force else 0)]
+        if spec.max_fleet is not None:
+            ends.append(spec.max_fleet + 1)
+        self.upper: float = min(ends) if ends else math.inf  # a schedule with this fleet is known
+        self.low = bound  # the least fleet the model has not ruled out (self.bound: for the real instance)
+        self.found: Schedule | None = None
+        self.steps: list[tuple[int, str]] = []
+        self.last: Any = None
+        self.infeasible_to: float | None = None  # fleets up to this one proven impossible
+
+    def closed(self) -> bool:
+        return self.low >= self.upper
+
+    def _rule_out(self, below: int, source: BoundSource) -> None:
+        """The model has no schedule with fewer than ``below`` UAVs."""
+        self.low = max(self.low, below)
+        self.infeasible_to = max(below - 1, self.infeasible_to or below - 1)
+        if self.model.gives_bounds and below > self.bound:  # only a relaxation of the instance proves
+            self.bound, self.source = below, source
+
+    def at(self, k: int, seconds: float) -> None:
+        """Is there a schedule with exactly k UAVs (F <= k, since extra UAVs may idle)?"""
+        cost = self.model.search_cost
+        assert cost is not None and self.model.matrix.fleet_cut_row is not None
+        self.h.changeColsCost(len(cost), np.arange(len(cost), dtype=np.int32), cost)
+        self.h.setOptionValue("mip_max_improving_sols", 1)  # any schedule answers the question
+        _fix_fleet(self.h, self.model, k)
+        with self.run.progress.phase(f"fleet {k}", f"is there a schedule with {k} UAVs?"):
+            self.last = mip = solve_mip(self.h, seconds, None, self.run.progress, objective="moves")
+        self.steps.append((k, "found" if mip.x is not None else str(mip.termination)))
+        if mip.x is not None:
+            self.found, self.upper = self.model.decode(mip.x), k
+        elif mip.termination == Termination.INFEASIBLE:
+            self._rule_out(k + 1, BoundSource.DESCENT)
+
+    def prove(self) -> None:
+        while not self.closed() and not self.run.clock.expired():
+            k = self.low
+            self.at(k, self.run.clock.left() * 0.5)
+            if self.found is not None or self.low == k:  # found, or still open at k
+                return
+
+    def probe(self) -> None:
+        k = self.low + 1
+        while k < self.upper and not self.run.clock.expired():
+            self.at(k, self.run.clock.left() * PROBE_SHARE)
+            if self.found is not None and self.upper == k:
+                return
+            k = max(k + 1, self.low)
+
+    def minimise(self) -> None:
+        """min F in [bound, upper - 1], no fixed fleet: the proof arm."""
+        m, h = self.model.matrix, self.h
+        h.changeColsCost(m.columns, np.arange(m.columns, dtype=np.int32), m.cost)
+        h.setOptionValue("mip_max_improving_sols", 2**31 - 1)
+        cols = np.arange(m.columns, dtype=np.int32)
+        h.changeColsBounds(m.columns, cols, m.col_lower, m.col_upper)
+        assert m.fleet_cut_row is not None
+        top = self.upper - 1
+        h.changeRowBounds(m.fleet_cut_row, float(self.low), float(top))
+        with self.run.progress.phase("fleet", f"minimising between {self.low} and {top:g} UAVs"):
+            self.last = mip = solve_mip(h, self.run.clock.left(), self.run.params.gap, self.run.progress)
+        self.steps.append((self.low, f"min-fleet {mip.termination}"))
+        if mip.x is not None:
+            self.found = self.model.decode(mip.x)
+            self.upper = min(self.upper, self.found.fleet)
+        if mip.termination == Termination.INFEASIBLE and math.isinf(top):
+            self.infeasible_to = math.inf  # no schedule with any fleet
+        elif mip.termination == Termination.INFEASIBLE:
+            self._rule_out(int(top) + 1, BoundSource.MILP)
+        elif (dual := ceil_bound(mip.dual_bound)) is not None and dual > self.low:
+            self._rule_out(dual, BoundSource.MILP)
+
+    def outcome(self, stats: MilpStats) -> MilpOutcome:
+        run, spec = self.run, self.spec
+        if self.found is not None:
+            term = (
+                Termination.OPTIMAL
+                if self.closed()
+                else (self.last.termination if self.last else Termination.TIME_LIMIT)
+            )
+            return MilpOutcome(self.found, True, self.bound, self.source, term, None, "", stats)
+        cap = math.inf if spec.max_fleet is None else spec.max_fleet
+        if run.warm is None and (self.infeasible_to or 0) >= cap and self.model.proves_infeasible:
+            why = "HiGHS proved the model infeasible" if math.isinf(cap) else f"no schedule has at most {cap} UAVs"
+            return MilpOutcome(None, False, None, None, Termination.INFEASIBLE, why, why, stats)
+        if self.closed():
+            return _keep_warm(run.warm, self.bound, self.source, Termination.BOUND_MET,
+                              "every smaller fleet is proven impossible", stats)  # fmt: skip
+        term = self.last.termination if self.last is not None else Termination.TIME_LIMIT
+        return _keep_warm(
+            run.warm, self.bound, self.source, term, f"open at {self.bound} UAVs when the search stopped", stats
+        )
