@@ -139,7 +139,7 @@ def test_periodic_schedule_parses():
         ({"location": 10**20, "battery": 5, "charge_done": None}, "initial[1].location"),
         ({"location": 0, "battery": 10**400, "charge_done": None}, "initial[1].battery"),
         ({"location": 0, "battery": float("inf"), "charge_done": None}, "initial[1].battery"),
-        ({"location": 0, "battery": -1, "charge_done": None}, "initial[1].battery"),
+        ({"location": 0, "battery": "-1", "charge_done": None}, "initial[1].battery"),
         ({"location": 0, "battery": 5, "charge_done": 1.0}, "initial[1].charge_done"),
         ({"location": 0, "battery": 5, "charge_done": False}, "initial[1].charge_done"),
         ({"location": 0, "battery": 5, "spare": 1}, "initial[1]"),

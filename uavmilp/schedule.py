@@ -325,7 +325,8 @@ def _parse_state(s: Any, where: str) -> UavState:
         raise InputError(where, s, 'must be {"location": l, "battery": b, "charge_done": k or null}')
     loc, bat, done = s.get("location"), s.get("battery"), s.get("charge_done")
     location = check_int(f"{where}.location", loc, minimum=0)
-    battery = check_real(f"{where}.battery", bat, 0.0, ENERGY_MAX)
+    # any finite number: a UAV may sit at -eps, and the verifier's `initial` rule judges the value
+    battery = check_real(f"{where}.battery", bat, -ENERGY_MAX, ENERGY_MAX)
     charge_done = None if done is None else check_int(f"{where}.charge_done", done, minimum=0)
     return UavState(location, battery, charge_done)
 

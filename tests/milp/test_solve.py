@@ -242,16 +242,23 @@ def test_no_resolution_gives_a_bound_above_the_optimum(inst, resolution):
 
 
 def test_auto_resolution_when_the_exact_network_does_not_fit():
-    # Exact network: 3,408 arcs; a memory limit of 2,000 arcs' worth makes uavmilp coarsen
-    # the energies to the finest step that fits, and solve the relaxed and conservative models.
+    # A memory limit just below the exact network's arcs makes uavmilp coarsen the energies
+    # to the finest step that fits, and solve the relaxed and conservative models.
+    from uavmilp.milp.aggregated import BYTES_PER_ARC
+    from uavmilp.milp.network import build_network, choose_resolution
+
     inst = SlottedInstance(
         2, 10, 7.3, (0.0, 1.1, 0.7), ((0.0, 1.3, 0.9), (1.3, 0.0, 0.45), (0.9, 0.45, 0.0)), 1, name="non-grid"
     )
     exact = solve_milp(inst, MilpParams(force=True))
     assert exact.status == "optimal"
-    r = solve_milp(inst, MilpParams(force=True, memory_limit_gb=2000 * 1500 / 1e9))
-    assert r.stats.resolution_auto and r.stats.resolution == pytest.approx(0.35)
+    arcs = build_network(inst).arcs // 2
+    limit_gb = arcs * BYTES_PER_ARC / 1e9
+    r = solve_milp(inst, MilpParams(force=True, memory_limit_gb=limit_gb))
+    step = choose_resolution(inst, arcs)
+    assert step is not None and step in [0.7 / 2**k for k in range(7)]
+    assert r.stats.resolution_auto and r.stats.resolution == pytest.approx(step)
     assert r.verified and r.uavs >= exact.uavs and r.bound <= exact.uavs
-    assert "two-sided discretisation at step 0.35" in r.message
-    off = solve_milp(inst, MilpParams(force=True, memory_limit_gb=2000 * 1500 / 1e9, auto_resolution=False))
+    assert f"two-sided discretisation at step {step:.6g}" in r.message
+    off = solve_milp(inst, MilpParams(force=True, memory_limit_gb=limit_gb, auto_resolution=False))
     assert off.termination == "too_large" and off.stats.resolution is None

@@ -31,6 +31,7 @@ import numpy as np
 from ..energy import tolerance
 from ..instance import SlottedInstance
 from ..schedule import CHARGE, COVER, IDLE, MOVE, Schedule, UavState
+from ..verify import battery_after_slots
 
 Kind = Literal["exact", "conservative", "relaxed"]
 State = tuple[int, float, int]  # location, battery (float, or grid units as a whole number), charge slots owed
@@ -153,8 +154,7 @@ def _actions(
     loc, bat, owed = s
     tc = inst.charge_slots
     if owed > 0:
-        left = owed - 1
-        yield CHARGE, 0, 0, (0, en.full if left == 0 else bat, left)
+        yield CHARGE, 0, 0, (0, en.full, owed - 1)
         return
     if loc == 0:
         yield IDLE, 0, 0, s
@@ -171,10 +171,10 @@ def _actions(
             continue
         if j != 0:
             yield MOVE, loc, j, (j, after, 0)
-        elif tc == 0:
-            yield MOVE, loc, 0, (0, en.full, 0)
         else:
-            yield MOVE, loc, 0, (0, after, tc)
+            # Home: full after the last charge slot. While charging the battery cannot matter
+            # (no action uses energy, nothing leaves), so every charging UAV shares one state.
+            yield MOVE, loc, 0, (0, en.full, tc)
 
 
 Tick = Callable[[str], None]
@@ -444,8 +444,8 @@ def _row_start_states(net: Network, schedule: Schedule) -> list[State] | None:
                 changed = True
     out: list[State] = []
     for m, s in enumerate(initial):
-        bat = start_bat[m] if start_bat[m] is not None else en.full  # a cycle that never charges draws nothing
         owed = 0 if s.charge_done is None else tc - s.charge_done
+        bat = start_bat[m] if start_bat[m] is not None and owed == 0 else en.full  # charging states hold E
         out.append((s.location, float(bat), owed))  # type: ignore[arg-type]
     return out
 
@@ -504,7 +504,27 @@ def decompose(net: Network, flow: np.ndarray) -> Schedule:
         loc, bat, owed = net.states[int(net.node_state[v])]
         done = None if owed == 0 else inst.charge_slots - owed
         initial.append(UavState(int(loc), _battery_for_file(net, bat), done))
-    return Schedule(kind, src, dst, inst.name, "periodic", tuple(initial), tuple(successor)).without_unused_rows()
+    schedule = Schedule(kind, src, dst, inst.name, "periodic", tuple(initial), tuple(successor))
+    return _charging_batteries(inst, schedule).without_unused_rows()
+
+
+def _charging_batteries(inst: SlottedInstance, schedule: Schedule) -> Schedule:
+    """State a charging row's initial battery as what its predecessor left.
+
+    The network keeps one state for a charging UAV (its battery cannot matter
+    until the charge ends with E), but the schedule file states the battery a
+    UAV really has, which continuity compares with what the predecessor left."""
+    initial, succ = schedule.initial, schedule.successor
+    assert initial is not None and succ is not None
+    if all(s.charge_done is None for s in initial):
+        return schedule
+    left = battery_after_slots(inst, schedule)[:, -1]
+    pred = {int(s): m for m, s in enumerate(succ)}
+    stated = tuple(
+        s if s.charge_done is None else UavState(s.location, float(left[pred[m]]), s.charge_done)
+        for m, s in enumerate(initial)
+    )
+    return Schedule(schedule.kind, schedule.src, schedule.dst, schedule.instance, "periodic", stated, succ)
 
 
 def _battery_for_file(net: Network, b: float) -> float:
