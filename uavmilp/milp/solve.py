@@ -333,7 +333,10 @@ def _fix_fleet(h: Any, model: BuiltModel, k: int) -> None:
         h.changeColsBounds(len(cols), cols.astype(np.int32), model.matrix.col_lower[cols], upper)
 
 
-PROBE_SHARE = 0.15  # of the time left, for each upward probe (a better schedule is usually found in seconds)
+# Shares of the time left. Most proofs at the bound come within the first 60 s (benchmarks/exact_scale.py),
+# so the bound gets most of it; a better schedule one above is usually found in seconds.
+PROVE_SHARE = 0.8
+PROBE_SHARE = 0.15
 
 
 def _descend(
@@ -341,7 +344,7 @@ def _descend(
 ) -> MilpOutcome:
     """Feasibility descent (docs/formulation.md): is there a schedule with F = k?
 
-    1. k = bound with half the time left: a schedule is optimal; a proof that none
+    1. k = bound with most of the time left: a schedule is optimal; a proof that none
        exists raises the bound by one, and the step repeats.
     2. If it stays open: short probes at k + 1, k + 2, ... below the incumbent, which
        usually find a better schedule in seconds.
@@ -409,7 +412,7 @@ class _Descent:
     def prove(self) -> None:
         while not self.closed() and not self.run.clock.expired():
             k = self.low
-            self.at(k, self.run.clock.left() * 0.5)
+            self.at(k, self.run.clock.left() * PROVE_SHARE)
             if self.found is not None or self.low == k:  # found, or still open at k
                 return
 
