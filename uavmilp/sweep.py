@@ -69,6 +69,7 @@ COLUMNS = (
     "paper_additional_uavs",
     "bound",
     "bound_source",
+    "continuous_bound",
     "certified",
     "gap_abs",
     "gap_pct",
@@ -501,6 +502,7 @@ def run_task(task: Task) -> dict[str, Any]:
             additional_uavs=r.additional_uavs,
             bound=best,
             bound_source=source,
+            continuous_bound=r.continuous_bound,
             verified=r.verified,
             message=r.message,
         )
