@@ -315,9 +315,7 @@ class Result:
         source = f" ({self.bound_source})" if self.bound_source is not None else ""
         rows.append(("proven lower bound", f"{self.bound if self.bound is not None else '-'}{source}"))
         if self.continuous_bound is not None:
-            rows.append(
-                ("continuous-time bound", f"{self.continuous_bound}   (the paper's model in minutes, no slots)")
-            )
+            rows.append(("continuous-time bound", f"{self.continuous_bound}   (the paper's model in minutes)"))
         gap = self.gap
         rows.append(("gap (UAVs - bound) / UAVs", "-" if gap is None else f"{100 * gap:.1f} %"))
         if self.certified:
