@@ -1,6 +1,7 @@
 """Exact solving at research scale: uavmilp's MILP against a plain time-expanded model.
 
-    python benchmarks/exact_scale.py [--time-limit 60] [--big-time-limit 600] [--jobs 2] [--only line]
+    python benchmarks/exact_scale.py [--time-limit 60] [--big-time-limit 600] [--plain-big-time-limit S]
+        [--jobs 2] [--only line]
 
 Instances are `uavmilp generate` families with their default (integer) energies:
 line n = 4..8, grid 3x3 and 4x4, random n = 6..10 with seeds 1..3, each at
@@ -181,7 +182,7 @@ def _decode(inst: SlottedInstance, arcs: np.ndarray, x: np.ndarray) -> Schedule:
 # --------------------------------------------------------------------------- one instance, both methods
 
 
-def run_one(inst: SlottedInstance, time_limit: float) -> dict:
+def run_one(inst: SlottedInstance, time_limit: float, plain_limit: float) -> dict:
     t0 = time.perf_counter()
     r = solve(inst, "milp", MilpParams(time_limit_s=time_limit, threads=1))
     row = {
@@ -189,6 +190,7 @@ def run_one(inst: SlottedInstance, time_limit: float) -> dict:
         "N": inst.subareas,
         "T": inst.horizon,
         "limit_s": time_limit,
+        "plain_limit_s": plain_limit,
         "spares": solve(inst, "spares").uavs,
         "uavmilp": str(r.status),
         "uavs": r.uavs,
@@ -196,7 +198,7 @@ def run_one(inst: SlottedInstance, time_limit: float) -> dict:
         "uavmilp_s": round(time.perf_counter() - t0, 2),
         "descent": " ".join(f"{k}:{o}" for k, o in getattr(r.stats, "descent", ())),
     }
-    row.update(solve_plain(inst, time_limit))
+    row.update(solve_plain(inst, plain_limit))
     return row
 
 
@@ -204,28 +206,38 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per method, N <= 9 (default 60)")
     ap.add_argument("--big-time-limit", type=float, default=600.0, help="seconds per method, N > 9 (default 600)")
+    ap.add_argument(
+        "--plain-big-time-limit",
+        type=float,
+        default=None,
+        help="seconds for the plain model, N > 9 (default: --big-time-limit); it only ever enters the "
+        "median ratio where it proves, so a shorter budget saves hours without flattering uavmilp",
+    )
     ap.add_argument("--jobs", type=int, default=1, help="instances solved side by side (each on one thread)")
     ap.add_argument("--only", default=None, help="only instances whose name starts with this")
     args = ap.parse_args()
     todo = instances(args.only)
+    plain_big = args.big_time_limit if args.plain_big_time_limit is None else args.plain_big_time_limit
     limits = [args.time_limit if i.subareas <= 9 else args.big_time_limit for i in todo]
+    plain_limits = [args.time_limit if i.subareas <= 9 else plain_big for i in todo]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         rows = []
-        for row in pool.map(run_one, todo, limits):
+        for row in pool.map(run_one, todo, limits, plain_limits):
             rows.append(row)
             print(f"{row['instance']}: uavmilp {row['uavmilp']} {row['uavs']} [{row['bound']}] {row['uavmilp_s']} s; "
                   f"plain {row['plain']} {row['plain_uavs']} [{row['plain_bound']}] {row['plain_s']} s",
                   file=sys.stderr, flush=True)  # fmt: skip
     df = pd.DataFrame(rows)
-    print(df.drop(columns=["limit_s"]).to_markdown(index=False))
+    print(df.drop(columns=["limit_s", "plain_limit_s"]).to_markdown(index=False))
     small, big = df[df["N"] <= 9], df[df["N"] > 9]
     both = df[(df["uavmilp"] == "optimal") & (df["plain"] == "optimal")]
     ratio = statistics.median(both["uavmilp_s"] / both["plain_s"]) if len(both) else float("nan")
     print()
     print(f"- N <= 9: {int((small['uavmilp'] == 'optimal').sum())} of {len(small)} proven optimal "
           f"within {args.time_limit:g} s (plain model: {int((small['plain'] == 'optimal').sum())})")  # fmt: skip
+    big_plain = int((big["plain"] == "optimal").sum())
     print(f"- N > 9: {int((big['uavmilp'] == 'optimal').sum())} of {len(big)} proven optimal "
-          f"within {args.big_time_limit:g} s (plain model: {int((big['plain'] == 'optimal').sum())})")  # fmt: skip
+          f"within {args.big_time_limit:g} s (plain model, {plain_big:g} s: {big_plain})")  # fmt: skip
     print(f"- median time to proof, uavmilp / plain, on the {len(both)} instances both prove: {ratio:.2f}")
     open_rows = df[df["uavmilp"] != "optimal"]
     if len(open_rows):
