@@ -136,9 +136,11 @@ def test_mixed_code_states_are_shown_and_warned_about_deterministically():
         assert markdown(other, provenance=True) == text and report_warnings(other) == warnings
 
 
-def test_rows_without_a_code_state_are_unrecorded():
-    old = read_results(ROOT / "benchmarks" / "paper" / "results" / "fig3.csv")
-    states = code_states(old)
+def test_rows_without_a_code_state_are_unrecorded(tmp_path):
+    # A results file from before code states were recorded: no code_state column, version 0.1.0.
+    rows = pd.read_csv(ROOT / "benchmarks" / "paper" / "results" / "fig3.csv").drop(columns=["code_state"])
+    rows.assign(version="0.1.0").to_csv(tmp_path / "old.csv", index=False)
+    states = code_states(read_results(tmp_path / "old.csv"))
     assert states.counts[0][0] == "0.1.0+unrecorded" and states.mixed
     assert "--fresh" in (states.warning() or "")
 
@@ -157,7 +159,6 @@ def test_report_of_a_sweep(tmp_path):
     assert code_states(df).counts == ((df["code_state"].iloc[0], 4),) and report_warnings(df) == []
 
 
-@pytest.mark.xfail(strict=False, reason="benchmarks/results/bench.csv is regenerated with the new columns at the merge")
 def test_readme_gap_table_is_the_committed_report():
     readme = (ROOT / "README.md").read_text()
     section = readme.split("## Gap report of the committed benchmark set", 1)[1].split("\n## ", 1)[0]
