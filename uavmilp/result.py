@@ -319,7 +319,7 @@ class Result:
         gap = self.gap
         rows.append(("gap (UAVs - bound) / UAVs", "-" if gap is None else f"{100 * gap:.1f} %"))
         if self.certified:
-            rows.append(("certified optimal", "yes: the verified fleet equals the proven bound"))
+            rows.append(("certified optimal", "yes, in the slotted model: the verified fleet equals the proven bound"))
         rows += _stats_rows(self.stats, self.subareas)
         rows.append(("time", f"{self.time_s:.3f} s"))
         width = max(len(k) for k, _ in rows)
