@@ -1,6 +1,6 @@
 """Aggregated flow model vs the paper's per-UAV model, and the issue's targets.
 
-    python benchmarks/formulations.py [--time-limit 120]
+    python benchmarks/formulations.py [--time-limit 120] [--sections 1,2,3,4]
 
 1. Time to the proven optimum on the paper-formulation benchmark instances,
    both models warm-started by CLE and forced to solve (no shortcut), so the
@@ -111,9 +111,17 @@ def direct_highspy(net) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--time-limit", type=float, default=120.0)
+    ap.add_argument("--sections", default="1,2,3,4", help="which tables to make, e.g. 4 (default: all)")
     args = ap.parse_args()
     tl = args.time_limit
+    sections = {int(x) for x in args.sections.split(",")}
     solve_milp(uniform_instance(1, 4, 4), MilpParams(force=True))  # imports warmed up
+    for n, section in ((1, formulations), (2, distance_grid), (3, paper_periodic), (4, handoff)):
+        if n in sections:
+            section(tl)
+
+
+def formulations(tl: float) -> None:
 
     rows = []
     cases = [uniform_instance(4, t, 10, 1, 1, 2) for t in (12, 16, 20, 24)] + [
@@ -135,6 +143,8 @@ def main() -> None:
     print(pd.DataFrame(rows).to_markdown(index=False))
     print("\n(paper_s of a 'feasible' row is the time limit: no proof within it, so the speed-up is a lower bound)")
 
+
+def distance_grid(tl: float) -> None:
     rows = []
     for horizon in (30, 36, 48):
         inst = grid_instance(horizon)
@@ -158,6 +168,8 @@ def main() -> None:
     print("\n## 2. 3x3 grid, distance-dependent moves (battery 10 cover-slots), default solve\n")
     print(pd.DataFrame(rows).to_markdown(index=False))
 
+
+def paper_periodic(tl: float) -> None:
     phys = dataclasses.replace(read_instance(ROOT / "instances" / "paper-4x4.json"), mode="periodic")
     slot = discretize(phys)
     rows = []
@@ -179,6 +191,8 @@ def main() -> None:
     print(f"\n## 3. Paper 4x4 (Table II), periodic, period {slot.horizon} slots ({phys.duration_min:g} min)\n")
     print(pd.DataFrame(rows).to_markdown(index=False))
 
+
+def handoff(tl: float) -> None:
     rows = []
     for inst in (
         uniform_instance(4, 24, 10, 1, 1, 2),

@@ -1,6 +1,6 @@
 """The paper MILP on uniform instances: size, timings, optimum, bound, heuristics.
 
-    python benchmarks/milp_paper.py [--time-limit 120] [--quick]
+    python benchmarks/milp_paper.py [--time-limit 120] [--quick | --three]
 
 Prints two tables: the target instance and the growth with the horizon and
 with N; and an ablation of the warm start and the symmetry breakers. Every
@@ -70,8 +70,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--time-limit", type=float, default=120.0)
     ap.add_argument("--quick", action="store_true", help="only the target instance")
+    ap.add_argument("--three", action="store_true", help="only the 3-subarea descent vs min-fleet table")
     args = ap.parse_args()
     solve_milp(uniform_instance(1, 4, 4), MilpParams(force=True))  # warm up imports so the first row is fair
+    if args.three:
+        return three_subareas()
     target = uniform_instance(4, 12, 10, 1, 1, 2)
     rows = [row(target, args.time_limit)]
     if not args.quick:
@@ -104,6 +107,10 @@ def main() -> None:
             )
     print("\n## What the warm start and the symmetry breakers change\n")
     print(pd.DataFrame(abl).to_markdown(index=False))
+    three_subareas()
+
+
+def three_subareas() -> None:
     rows = [search_row(i, 60.0, s) for i in three_subarea_cases() for s in ("descent", "min-fleet")]
     print("\n## 3 subareas, distance moves or mixed covers: feasibility descent vs minimising F (60 s, 1 thread)\n")
     print(pd.DataFrame(rows).to_markdown(index=False))
