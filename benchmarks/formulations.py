@@ -1,4 +1,4 @@
-"""Aggregated flow model vs the paper's per-UAV model, and the issue's targets.
+"""Aggregated flow model vs the paper's per-UAV model: speed, scale, build and hand-off.
 
     python benchmarks/formulations.py [--time-limit 120] [--sections 1,2,3,4]
 

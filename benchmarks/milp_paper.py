@@ -2,7 +2,7 @@
 
     python benchmarks/milp_paper.py [--time-limit 120] [--quick | --three]
 
-Prints two tables: the target instance and the growth with the horizon and
+Prints two tables: the 4-subarea uniform instance (instances/small-uniform-4.json) and the growth with the horizon and
 with N; and an ablation of the warm start and the symmetry breakers. Every
 run uses the paper formulation warm-started by CLE and is forced to solve (no
 shortcut through a heuristic that meets the bound), so the numbers measure
@@ -69,7 +69,7 @@ def search_row(inst, time_limit, search):
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--time-limit", type=float, default=120.0)
-    ap.add_argument("--quick", action="store_true", help="only the target instance")
+    ap.add_argument("--quick", action="store_true", help="only the 4-subarea uniform instance")
     ap.add_argument("--three", action="store_true", help="only the 3-subarea descent vs min-fleet table")
     args = ap.parse_args()
     solve_milp(uniform_instance(1, 4, 4), MilpParams(force=True))  # warm up imports so the first row is fair

@@ -11,7 +11,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_paper_formulation_proves_the_target_instance():
-    # the target: 4 subareas, horizon 12, battery 10 cover-slots, Tc = 2
+    # instances/small-uniform-4.json: 4 subareas, horizon 12, battery 10 cover-slots, Tc = 2
     inst = uniform_instance(4, 12, 10, 1, 1, 2)
     cle = solve(inst, "cle").schedule
     r = solve_milp(inst, MilpParams(formulation="paper", force=True), warm_start=cle)

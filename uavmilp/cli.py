@@ -175,10 +175,10 @@ def _add_generate(sub: Any) -> None:
         ("seed", int, 0, "random: seed of the points (default: %(default)s)"),
         ("side", float, 3.0, "random: side of the square, in distance units (default: %(default)s)"),
         ("battery", float, 20.0, "battery E, in energy units (default: %(default)s)"),
-        ("cover", float, 2.0, "energy of one covering slot (default: %(default)s)"),
-        ("move-base", float, 1.0, "energy of any move (default: %(default)s)"),
-        ("move-per-unit", float, 1.0, "extra move energy per distance unit (default: %(default)s)"),
-        ("step", float, 1.0, "round move energies up to multiples of this (default: %(default)s)"),
+        ("cover", float, 2.0, "energy of one covering slot, in energy units (default: %(default)s)"),
+        ("move-base", float, 1.0, "energy of any move, in energy units (default: %(default)s)"),
+        ("move-per-unit", float, 1.0, "extra move energy per distance unit, in energy units (default: %(default)s)"),
+        ("step", float, 1.0, "round move energies up to multiples of this, in energy units (default: %(default)s)"),
         ("charge-slots", int, 2, "slots of charging after each arrival, Tc (default: %(default)s)"),
         ("battery-wh", float, 880.0, "table2: battery in Wh (default: %(default)s)"),
         ("charge-min", float, 5.0, "table2: charging (battery swap) time in minutes (default: %(default)s)"),
@@ -187,7 +187,13 @@ def _add_generate(sub: Any) -> None:
     ]
     for name, typ, default, text in opts:
         g.add_argument(f"--{name}", type=typ, default=default, help=text)
-    g.add_argument("--mode", choices=("horizon", "periodic"), default="horizon", help="(default: %(default)s)")
+    g.add_argument(
+        "--mode",
+        choices=("horizon", "periodic"),
+        default="horizon",
+        help="horizon: cover slots 1..T-1 from a full start; periodic: a steady state of period P "
+        "(default: %(default)s)",
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -48,7 +48,7 @@ NAME_MAX = 256
 """Longest name (instance or schedule), in characters."""
 
 PERIODIC_RUN_PERIODS = 14
-"""Periodic schedules are cut out of a horizon run of 14 periods (uavmilp.periodic:
+"""Periodic schedules are cut out of a horizon run of 14 periods (uavmilp.heuristics.periodic:
 ``max_periods`` 12 plus 2), so a period of P slots costs about 14·P simulated slots."""
 
 BYTES_PER_CELL = 24

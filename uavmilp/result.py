@@ -6,7 +6,7 @@ lower bound and a gap. ``uavs`` is always the fleet of a schedule that the
 verifier accepted, or None; the paper's own accounting of the cycle heuristics
 is reported beside it as ``paper_uavs``.
 
-Results are built in one place only (:mod:`uavmilp.solve`), by one status
+Results are built in one place only (:mod:`uavmilp.solving`), by one status
 rule:
 
 * ``infeasible``: proven that no schedule exists (within ``max_uavs``).

@@ -138,7 +138,7 @@ def solve_milp(
         with reporter.phase("warm start", "best verified heuristic schedule"):
             warm = _best_heuristic(instance, slot, clock)
     bound = combinatorial_bound(slot) or slot.subareas
-    if warm is not None and warm.schedule.fleet <= bound and not params.force:
+    if warm is not None and warm.schedule.fleet <= bound and not params.force and params.export is None:
         msg = f"the {warm.method} schedule meets the combinatorial bound: optimal without a MILP solve"
         answer = _Answer(EXACT, warm.schedule, Termination.BOUND_MET, bound, BoundSource.COMBINATORIAL, message=msg)
         return _make_result(instance, slot, answer, clock)

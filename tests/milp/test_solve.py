@@ -215,6 +215,19 @@ def test_export_writes_the_model(tmp_path, suffix, formulation):
     assert ("one_uav_covers_each_subarea" in text) if suffix == ".lp" else ("ROWS" in text and "COLUMNS" in text)
 
 
+def test_export_builds_the_model_even_when_a_heuristic_meets_the_bound(tmp_path):
+    path = tmp_path / "model.lp"
+    r = solve_milp(uniform_instance(1, 6, 4, 1, 1, 0), MilpParams(export=str(path)))  # spares meets the bound
+    assert r.status == "optimal" and "one_uav_covers_each_subarea" in path.read_text()
+
+
+def test_two_sided_export_writes_both_models(tmp_path):
+    path = tmp_path / "model.lp"
+    r = solve_milp(uniform_instance(1, 6, 4, 1, 1, 0), MilpParams(resolution=0.5, export=str(path), force=True))
+    assert r.verified and "conservative" in r.message
+    assert path.exists() and (tmp_path / "model-relaxed.lp").exists()
+
+
 @st.composite
 def fractional_instances(draw):
     """Tiny instances whose energies are not on any simple grid."""

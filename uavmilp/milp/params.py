@@ -29,9 +29,11 @@ class MilpParams:
         Seconds for the whole run, from reading the instance to the answer
         (warm start, model build, LP bound, search). None: no limit.
     gap
-        Stop once (incumbent - dual bound) / incumbent is at most this
-        fraction (0.05 = 5 %). None: HiGHS's default, 1e-4; uavmilp reports
-        ``optimal`` only when the bound meets the fleet anyway.
+        Stop minimising the fleet once (incumbent - dual bound) / incumbent is
+        at most this fraction (0.05 = 5 %). None: HiGHS's default, 1e-4;
+        uavmilp reports ``optimal`` only when the bound meets the fleet anyway.
+        It applies where HiGHS minimises F: ``search="min-fleet"``, and the
+        last stage of the descent (its fixed-fleet steps ask yes or no).
     threads
         Threads HiGHS may use. None: HiGHS's choice.
     formulation
@@ -65,6 +67,10 @@ class MilpParams:
     export
         Write the model that is solved to this file before the search
         (``.lp`` or ``.mps``, by Pyomo), for inspection or other solvers.
+        Setting it builds the model even where a heuristic already meets the
+        bound (as ``force``). With a two-sided discretisation the relaxed
+        model goes to ``<stem>-relaxed<suffix>`` and the conservative one, when
+        it is solved, to the file itself.
     """
 
     time_limit_s: float | None = field(
@@ -73,7 +79,13 @@ class MilpParams:
             "--time-limit", "seconds for the whole run, from reading the instance to the answer (default: none)"
         ),
     )
-    gap: float | None = field(default=None, metadata=_opt("--gap", "relative gap to stop at, a fraction (0.05 = 5 %%)"))
+    gap: float | None = field(
+        default=None,
+        metadata=_opt(
+            "--gap",
+            "relative gap at which to stop minimising the fleet, a fraction (0.05 = 5 %%; default: HiGHS's 1e-4)",
+        ),
+    )
     threads: int | None = field(default=None, metadata=_opt("--threads", "threads HiGHS may use (default: its own)"))
     formulation: str = field(
         default="aggregated", metadata=_opt("--formulation", "MILP formulation (default: aggregated)")
@@ -118,7 +130,12 @@ class MilpParams:
         ),
     )
     export: str | None = field(
-        default=None, metadata=_opt("--export", "write the model to this .lp or .mps file before solving")
+        default=None,
+        metadata=_opt(
+            "--export",
+            "write the model to this .lp or .mps file before solving (builds it even when a heuristic meets the "
+            "bound; two-sided: the relaxed model goes to STEM-relaxed.SUFFIX)",
+        ),
     )
 
     def __post_init__(self) -> None:

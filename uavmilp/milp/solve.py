@@ -15,6 +15,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -129,6 +130,8 @@ def _solve_model(run: _Run, model: BuiltModel, spec: BuildSpec, stats: MilpStats
     """Export (if asked), then hand-off, bound and search."""
     export = run.params.export
     if export is not None and model.pyomo_model is not None:
+        if spec.kind == "relaxed":  # two-sided: the conservative model gets the name asked for
+            export = str(Path(export).with_name(f"{Path(export).stem}-relaxed{Path(export).suffix}"))
         with run.progress.phase("export", export):
             model.pyomo_model().write(export, io_options={"symbolic_solver_labels": True})
     return _solve_built(run, model, spec, spec.fleet_bound, stats)
@@ -342,7 +345,7 @@ PROBE_SHARE = 0.15
 def _descend(
     run: _Run, h: Any, model: BuiltModel, spec: BuildSpec, bound: int, source: BoundSource, stats: MilpStats
 ) -> MilpOutcome:
-    """Feasibility descent (docs/formulation.md): is there a schedule with F = k?
+    """Feasibility descent (docs/bounds.md, "The search"): is there a schedule with F = k?
 
     1. k = bound with most of the time left: a schedule is optimal; a proof that none
        exists raises the bound by one, and the step repeats.
