@@ -215,15 +215,18 @@ def test_sweep_figure_of_figure_4():
         "CLE (paper's count)",
         "cycles-opt (verified)",
         "spares (verified)",
+        "MILP (verified)",
         "proven lower bound",
     ]
     assert_legend_outside(ax)
     lines = {line.get_label(): line for line in ax.get_lines()}
     assert len(lines) == len(texts) and all(len(line.get_xdata()) == 8 for line in lines.values())
     cle = df[df["method"] == "cle"].sort_values("value")
-    assert lines["CLE (verified)"].get_ydata().tolist() == cle["additional"].tolist()
-    assert lines["CLE (paper's count)"].get_ydata().tolist() == cle["paper_additional"].tolist()
-    bound = (df["bound"] - df["N"]).groupby(df["value"]).max()
+    assert lines["CLE (verified)"].get_ydata().tolist() == cle["additional_uavs"].tolist()
+    assert lines["CLE (paper's count)"].get_ydata().tolist() == cle["paper_additional_uavs"].tolist()
+    milp = df[df["method"] == "milp"].sort_values("value")
+    assert lines["MILP (verified)"].get_ydata().tolist() == milp["additional_uavs"].tolist()
+    bound = (df["bound"] - df["subareas"]).groupby(df["value"]).max()
     assert lines["proven lower bound"].get_ydata().tolist() == bound.tolist()
     # Methods differ by marker and line style, not only colour.
     verified = [lines[t] for t in texts if t.endswith("(verified)")]
@@ -247,15 +250,16 @@ def test_sweep_figures_of_figures_5_to_7(name, xlabel, title, points):
     ax = plot.results_figure(paper_results(name)).axes[0]
     assert (ax.get_xlabel(), ax.get_title()) == (xlabel, title)
     assert len(ax.get_xticks()) == points
-    assert len(ax.get_lines()) == len(legend_texts(ax)) == len(set(legend_texts(ax))) == 7
+    # a verified line per method (SM, CLE, cycles-opt, spares, MILP), the paper's count of SM and CLE, the bound
+    assert len(ax.get_lines()) == len(legend_texts(ax)) == len(set(legend_texts(ax))) == 8
 
 
-def test_new_column_names_plot_the_same():
-    old = paper_results("fig6")
-    new = old.rename(columns=NEW_NAMES).assign(bound_source="combinatorial", code_state="clean")
+def test_old_column_names_plot_the_same():
+    new = paper_results("fig6")
+    old = new.rename(columns={v: k for k, v in NEW_NAMES.items()}).drop(columns=["bound_source", "code_state"])
     a = [line.get_ydata().tolist() for line in plot.sweep_figure(old).axes[0].get_lines()]
     b = [line.get_ydata().tolist() for line in plot.sweep_figure(new).axes[0].get_lines()]
-    assert a == b and len(a) == 7
+    assert a == b and len(a) == 8
 
 
 def test_sweep_figure_into_given_axes_with_seeds_averaged():
@@ -305,12 +309,12 @@ def test_gap_figure_of_the_benchmark_set():
 
 
 def test_results_without_a_swept_parameter_get_a_gap_chart():
-    df = paper_results("fig3").rename(columns=NEW_NAMES)
+    df = paper_results("fig3")
     assert df["param"].isna().all()
     ax = plot.results_figure(df).axes[0]
     assert ax.get_title() == plot.LABELS["fig3-cycles"]
-    assert sum(len(c.patches) for c in ax.containers) == 4
-    assert legend_texts(ax) == ["SM", "CLE", "cycles-opt", "spares"]
+    assert sum(len(c.patches) for c in ax.containers) == 5  # one family, one bar per method
+    assert legend_texts(ax) == ["SM", "CLE", "cycles-opt", "spares", "MILP"]
 
 
 def test_results_with_nothing_verified_are_an_input_error():

@@ -118,11 +118,11 @@ def run_milp(
 def _coarsened(run: _Run, spec: BuildSpec, stats: MilpStats, too_large: MilpOutcome) -> MilpOutcome:
     """The exact network does not fit: a two-sided discretisation at an automatic step."""
     r = _auto_resolution(run.instance, run.params, run.clock)
+    reason = too_large.message.split("; the verified")[0]  # _keep_warm says again what stands
     if r is None:
         why = "; no energy step down to the least cover energy fits the memory limit and the time left either"
-        reason = too_large.message.split("; the verified")[0]  # _keep_warm says again what stands
         return _keep_warm(run.warm, too_large.bound, too_large.bound_source, too_large.termination, reason + why, stats)
-    run.progress.say(f"{too_large.message}: solving at the energy resolution {r:.6g} instead")
+    run.progress.say(f"{reason}: solving at the energy resolution {r:.6g} instead")
     return _two_sided(run, spec, r, dataclasses.replace(stats, resolution_auto=True))
 
 
