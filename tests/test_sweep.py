@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from uavmilp import InputError, read_instance, uniform_instance, write_instance
@@ -441,7 +442,10 @@ def test_fresh_moves_the_old_results_aside(tmp_path):
 
 def test_file_with_other_columns_is_refused_untouched(tmp_path):
     sweep = load_config(write(tmp_path))
-    old = (ROOT / "benchmarks" / "paper" / "results" / "fig3.csv").read_bytes()  # the columns before 0.2
+    # A results file with the columns before 0.2: old names, no code state.
+    before = {"uavs": "fleet", "time_s": "seconds", "additional_uavs": "additional", "subareas": "N"}
+    frame = pd.read_csv(ROOT / "benchmarks" / "paper" / "results" / "fig3.csv")
+    old = frame.rename(columns=before).drop(columns=["code_state"]).to_csv(index=False).encode()
     sweep.output.write_bytes(old[:-5])  # a partial last line, too: it must not be cut
     with pytest.raises(InputError) as err:
         run_sweep(sweep, progress=False)
