@@ -18,6 +18,7 @@ from __future__ import annotations
 import time
 
 import pandas as pd
+from formulations import best  # the same best-of-n timer (this script runs from benchmarks/)
 from pyomo.contrib import appsi
 
 from uavmilp import uniform_instance
@@ -30,15 +31,6 @@ def compile_and_pass(model):
     """Pyomo's standard-form compiler, then highspy passModel (uavmilp's route)."""
     matrix, _, _ = compile_model(model)
     return matrix, load(matrix)
-
-
-def best(fn, repeat=3):
-    out = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t)
-    return min(out)
 
 
 def main() -> None:

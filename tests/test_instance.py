@@ -10,6 +10,8 @@ from uavmilp import InputError, SlottedInstance, discretize, instance_from_dict,
 from uavmilp.io import parse_instance
 from uavmilp.limits import DEFAULT_LIMITS, Limits, check_size, estimate_size
 
+from .fixtures import TINY_INSTANCE_DATA
+
 # One bad file per flaw, and the field its error must name.
 BAD_FILES = {
     "bad-missing-key.json": "subareas",
@@ -76,16 +78,7 @@ def test_validation_at_construction():
 
 # -- hostile values and the size guard (docs/limits.md) ----------------------------
 
-GOOD = {
-    "format": "uavmilp-instance/1",
-    "name": "tiny",
-    "subareas": 2,
-    "horizon": 6,
-    "battery": 5,
-    "cover_energy": 1,
-    "move_energy": 1,
-    "charge_slots": 1,
-}
+GOOD = TINY_INSTANCE_DATA
 
 
 @pytest.mark.parametrize(

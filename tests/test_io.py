@@ -12,16 +12,9 @@ from uavmilp import io as uio
 from uavmilp.io import check_writable, parse_instance, parse_json, read_schedule, read_text, write_atomic
 from uavmilp.limits import Limits
 
-GOOD = {
-    "format": "uavmilp-instance/1",
-    "name": "tiny",
-    "subareas": 2,
-    "horizon": 6,
-    "battery": 5,
-    "cover_energy": 1,
-    "move_energy": 1,
-    "charge_slots": 1,
-}
+from .fixtures import TINY_INSTANCE_DATA
+
+GOOD = TINY_INSTANCE_DATA
 
 
 def _mode(path) -> int:
