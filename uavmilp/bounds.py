@@ -27,8 +27,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from .discretize import distances_m
 from .energy import REL_TOL, slots_upper
 from .instance import SlottedInstance
 from .physical import PhysicalInstance
@@ -113,9 +112,8 @@ def continuous_bound(physical: PhysicalInstance) -> int | None:
     """
     if physical.mode != "horizon":
         return None
-    p = physical.points_m
-    dist = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
-    wh_per_m = physical.travel_power_w / physical.speed_m_s / 3600.0
+    dist = distances_m(physical)
+    wh_per_m = physical.flight_wh_per_m
     cover_wh_per_min = physical.cover_power_w / 60.0
     e = physical.battery_wh * (1 + REL_TOL)  # a UAV may end a sortie at -eps
     direct = (e - 2 * dist[0, 1:] * wh_per_m) / cover_wh_per_min  # minutes of a direct sortie, per subarea

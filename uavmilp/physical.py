@@ -150,6 +150,12 @@ class PhysicalInstance:
             self.lift_to_drag,
         )
 
+    @property
+    def flight_wh_per_m(self) -> float:
+        """The paper's travel energy per metre flown: travel power / speed, in Wh
+        (flight only; the slotted model charges the whole slot instead)."""
+        return self.travel_power_w / self.speed_m_s / 3600.0
+
 
 _REQUIRED = (
     "format",

@@ -3,6 +3,8 @@ forms and the heuristics; statuses, limits and failures of the solve steps."""
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -275,3 +277,6 @@ def test_auto_resolution_when_the_exact_network_does_not_fit():
     assert f"two-sided discretisation at step {step:.6g}" in r.message
     off = solve_milp(inst, MilpParams(force=True, memory_limit_gb=limit_gb, auto_resolution=False))
     assert off.termination == "too_large" and off.stats.resolution is None
+    # The message says what the network needs: at least the arcs that did not fit, in GB too.
+    need = int(re.search(r"needs at least about ([\d,]+) arcs", off.message).group(1).replace(",", ""))
+    assert need > arcs and f"{need * BYTES_PER_ARC / 1e9:.3g} GB" in off.message

@@ -78,7 +78,7 @@ class _Setting:
 def physical_setting(physical: PhysicalInstance) -> _Setting:
     """Continuous time, minutes; energy in Wh; flight energy only (paper)."""
     pts = physical.points_m
-    wh_per_m = physical.travel_power_w / physical.speed_m_s / 3600.0
+    wh_per_m = physical.flight_wh_per_m
 
     xs, ys = pts[:, 0].copy(), pts[:, 1].copy()
 

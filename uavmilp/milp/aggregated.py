@@ -200,10 +200,12 @@ class Aggregated:
         t0 = time.perf_counter()
         try:
             net = self.network(instance, spec, progress, clock, max_arcs)
-        except NetworkTooLarge:
+        except NetworkTooLarge as exc:
+            need = max(exc.estimated_arcs, max_arcs + 1)
             raise ModelTooLarge(
-                f"the {spec.kind} state network has more than {max_arcs:,} arcs: more than the memory limit "
-                f"of {memory_bytes / 1e9:.3g} GB at about {BYTES_PER_ARC} bytes per arc (--memory-limit)"
+                f"the {spec.kind} state network needs at least about {need:,} arcs, "
+                f"{need * BYTES_PER_ARC / 1e9:.3g} GB at about {BYTES_PER_ARC} bytes per arc: more than the memory "
+                f"limit of {memory_bytes / 1e9:.3g} GB (--memory-limit)"
             ) from None
         network_s = time.perf_counter() - t0
         matrix = matrix_from_network(net, spec.fleet_bound, spec.max_fleet)

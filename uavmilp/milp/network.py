@@ -38,11 +38,12 @@ State = tuple[int, float, int]  # location, battery (float, or grid units as a w
 
 
 class NetworkTooLarge(Exception):
-    """The state network would exceed its arc budget."""
+    """The state network would exceed its arc budget; ``estimated_arcs`` is what it
+    needs at least (the arcs so far, extrapolated over the slots still to build)."""
 
-    def __init__(self, message: str, arcs_so_far: int) -> None:
+    def __init__(self, message: str, estimated_arcs: int) -> None:
         super().__init__(message)
-        self.arcs_so_far = arcs_so_far
+        self.estimated_arcs = estimated_arcs
 
 
 _SNAP = 1e-10  # a unit count within this fraction of a whole number is that number (0.3 / 0.1 = 2.9999999999999996)
@@ -221,7 +222,9 @@ def build_network(
                 hi = nxt.setdefault(s2, len(nxt))
                 arcs.append((t, si, kind_, a, b, hi))
             if len(arcs) > max_arcs:
-                raise NetworkTooLarge(f"more than {max_arcs} arcs by slot {t} of {t_end}", len(arcs))
+                # Layers grow with t before they level off, so this extrapolation errs low.
+                estimate = len(arcs) * (t_end + 1) // (t + 1)
+                raise NetworkTooLarge(f"more than {max_arcs} arcs by slot {t} of {t_end}", estimate)
         layers.append(nxt)
         if tick is not None:
             tick(f"slot {t + 1} of {t_end + 1}: {len(arcs)} arcs")
