@@ -148,9 +148,9 @@ def test_a_new_heuristic_is_one_registry_entry(monkeypatch, capsys):
         summary = "test only"
         warm_start_max_subareas = None
 
-        def run(self, instance):
-            out = HEURISTICS["spares"].run(instance)
-            return HeuristicRun(out.instance, out.schedule, SparesStats(0, 0))
+        def run(self, instance, slotted=None):
+            out = HEURISTICS["spares"].run(instance, slotted)
+            return HeuristicRun(out.schedule, SparesStats(0, 0))
 
     monkeypatch.setitem(HEURISTICS, "everyone", Everyone())
     inst = uniform_instance(2, 8, 5, 1, 1, 1)

@@ -7,7 +7,9 @@ import json
 import pytest
 
 from uavmilp import InputError, MilpParams, SlottedInstance, schedule_from_dict, solve, uniform_instance, verify
-from uavmilp.solving import METHODS
+from uavmilp.solving import methods
+
+METHODS = methods()
 
 TOO_SMALL = uniform_instance(2, 6, 2, 1, 1, 0)  # a sortie needs 3: no UAV can cover a slot
 
@@ -40,12 +42,12 @@ def test_a_rejected_schedule_is_an_error_naming_the_rules(monkeypatch):
     spares = HEURISTICS["spares"]
     real = type(spares).run
 
-    def broken(self, instance):
-        out = real(self, instance)
+    def broken(self, instance, slotted=None):
+        out = real(self, instance, slotted)
         kind = out.schedule.kind.copy()
         kind[0, 1:4] = 0  # idle where it should cover
         bad = type(out.schedule)(kind, out.schedule.src, out.schedule.dst, out.schedule.instance)
-        return type(out)(out.instance, bad, out.stats)
+        return type(out)(bad, out.stats)
 
     monkeypatch.setattr(type(spares), "run", broken)
     r = solve(uniform_instance(2, 8, 5, 1, 1, 1), "spares")

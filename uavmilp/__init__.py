@@ -27,8 +27,8 @@ Files
 Checking
     verify -> Report (violations as Violation)
 Solving
-    solve, solve_milp, METHODS, HEURISTICS, FORMULATIONS, MilpParams,
-    Result, Status, Termination
+    solve, solve_milp, methods, HEURISTICS, FORMULATIONS, MilpParams,
+    Result, Status, Termination, Interrupted (a Ctrl-C, with the result so far)
 Plots (matplotlib; each takes ``ax=``)
     gantt, cycle_map, sweep_figure
 Errors and limits
@@ -58,7 +58,8 @@ from .verify import Report, Violation, verify
 _LAZY = {
     "solve": "solving",
     "solve_milp": "solving",
-    "METHODS": "solving",
+    "methods": "solving",
+    "Interrupted": "solving",
     "HEURISTICS": "heuristics",
     "FORMULATIONS": "milp",
     "MilpParams": "milp.params",
@@ -74,8 +75,8 @@ __all__ = [
     "DEFAULT_LIMITS",
     "FORMULATIONS",
     "HEURISTICS",
-    "METHODS",
     "InputError",
+    "Interrupted",
     "Limits",
     "MilpParams",
     "PhysicalInstance",
@@ -91,6 +92,7 @@ __all__ = [
     "discretize",
     "gantt",
     "instance_from_dict",
+    "methods",
     "parse_instance",
     "physical_from_dict",
     "read_instance",

@@ -9,10 +9,15 @@ unexpected failure is one line on stderr and exit status 1.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import os
+import signal
 import sys
-from collections.abc import Callable, Sequence
+import types
+import typing
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -23,7 +28,6 @@ from .errors import InputError
 from .instance import SlottedInstance
 from .io import check_writable, dumps, read_instance, read_schedule, write_atomic, write_instance
 from .physical import PhysicalInstance
-from .progress import Clock
 from .verify import verify
 
 Command = Callable[[argparse.Namespace], int]
@@ -36,34 +40,49 @@ def _methods_help() -> str:
     return "; ".join([*lines, "milp: the exact MILP (HiGHS), proven optimal or with a proven bound"])
 
 
+_METAVARS = {
+    "time_limit_s": "S",
+    "gap": "G",
+    "threads": "N",
+    "resolution": "E",
+    "memory_limit_gb": "GB",
+    "export": "FILE",
+    "highs_options": "NAME=VALUE",
+}
+
+
 def _add_milp_options(s: argparse.ArgumentParser) -> None:
-    """One option per MilpParams field, from the field's metadata."""
+    """One option per MilpParams field, from the field's type and metadata."""
     from .milp import FORMULATIONS, MilpParams
 
     g = s.add_argument_group("MILP options (--method milp)")
+    hints = typing.get_type_hints(MilpParams)
     for f in dataclasses.fields(MilpParams):
-        meta = f.metadata
-        dest = f"milp_{f.name}"
-        if f.type in ("bool", bool):
+        meta, dest = f.metadata, f"milp_{f.name}"
+        base = _without_none(hints[f.name])
+        if base is bool:
             action = "store_false" if meta.get("negate") else "store_true"
             g.add_argument(meta["flag"], dest=dest, action=action, default=None, help=meta["help"])
             continue
-        kind = {"float | None": float, "int | None": int, "float": float, "str": str, "str | None": str}[str(f.type)]
-        extra: dict[str, Any] = {"choices": list(FORMULATIONS)} if f.name == "formulation" else {}
-        if "choices" in meta:
-            extra["choices"] = list(meta["choices"])
-        metavar = {
-            "time_limit_s": "S",
-            "gap": "G",
-            "threads": "N",
-            "resolution": "E",
-            "memory_limit_gb": "GB",
-            "export": "FILE",
-        }
-        g.add_argument(
-            meta["flag"], dest=dest, type=kind, default=None, metavar=metavar.get(f.name), help=meta["help"], **extra
-        )
+        extra: dict[str, Any] = {"metavar": _METAVARS.get(f.name)}
+        if typing.get_origin(base) is tuple:  # a repeatable option, parsed in _milp_params
+            extra.update(action="append", type=str)
+        elif typing.get_origin(base) is typing.Literal:
+            extra.update(type=str, choices=list(typing.get_args(base)), metavar=None)
+        else:
+            extra.update(type=base)
+        if f.name == "formulation":
+            extra.update(choices=list(FORMULATIONS), metavar=None)
+        g.add_argument(meta["flag"], dest=dest, default=None, help=meta["help"], **extra)
     g.add_argument("--warm-start", metavar="SCHEDULE", help="start from this schedule file (it must verify)")
+
+
+def _without_none(hint: Any) -> Any:
+    """``X | None`` -> ``X``; anything else as it is."""
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        return args[0] if len(args) == 1 else hint
+    return hint
 
 
 _LIMIT_HELP = {
@@ -198,18 +217,20 @@ def _add_generate(sub: Any) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    clock = Clock()  # the time limit counts from here
     parser = _parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
         return int(exc.code or 0)
-    args.clock = clock
     try:
-        return _COMMANDS[args.command](args)
+        with _sigterm_interrupts():
+            return _COMMANDS[args.command](args)
     except InputError as exc:
         print(f"uavmilp: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader went away (`| head`): normal in a shell
+        _silence_stdout()
+        return 141  # 128 + SIGPIPE, what a shell reports for a command that lost its pipe
     except KeyboardInterrupt:
         print("uavmilp: interrupted", file=sys.stderr)
         return 130
@@ -221,15 +242,67 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
 
 
+def console_main() -> None:
+    """The ``uavmilp`` console script: :func:`main`, then exit.
+
+    A HiGHS run that had to be abandoned after Ctrl-C (uavmilp.milp.highs.run)
+    may still be winding down in its thread: the process then exits at once
+    instead of waiting for it (the answer is already printed)."""
+    code = main()
+    from .milp.highs import running_highs_threads
+
+    if running_highs_threads():
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+            sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """SIGINT and SIGTERM end a run as Ctrl-C does, even where the parent ignored
+    SIGINT (a shell's background job); only the main thread can set handlers."""
+    if not _in_main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _in_main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush does not fail again."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+
+
 def _milp_params(args: argparse.Namespace) -> tuple[Any, list[str]]:
     """MilpParams from the MILP options, and the flags the user set."""
     from .milp import MilpParams
+    from .milp.params import parse_highs_option
 
     given: dict[str, Any] = {}
     for f in dataclasses.fields(MilpParams):
         value = getattr(args, f"milp_{f.name}")
         if value is not None:
             given[f.name] = value
+    if "highs_options" in given:
+        given["highs_options"] = tuple(parse_highs_option(text) for text in given["highs_options"])
     flags = [MilpParams.flag(name) for name in given]
     if args.warm_start:
         flags.append("--warm-start")
@@ -240,7 +313,7 @@ def _milp_params(args: argparse.Namespace) -> tuple[Any, list[str]]:
 
 
 def _solve(args: argparse.Namespace) -> int:
-    from .solving import solve
+    from .solving import Interrupted, solve
 
     if args.schedule_out:
         check_writable(args.schedule_out, "--schedule-out")
@@ -250,16 +323,21 @@ def _solve(args: argparse.Namespace) -> int:
     limits = _limits(args)
     instance = read_instance(args.instance, limits)
     warm = read_schedule(args.warm_start, limits) if args.warm_start else None
-    if args.method != "milp":
-        if flags:
-            print(f"uavmilp: note: {', '.join(flags)} apply to --method milp only; ignored", file=sys.stderr)
-        result = solve(instance, args.method, clock=args.clock)
-    else:
-        result = solve(instance, "milp", params, warm, progress=sys.stderr, clock=args.clock)
+    if args.method != "milp" and flags:
+        print(f"uavmilp: note: {', '.join(flags)} apply to --method milp only; ignored", file=sys.stderr)
+    try:
+        if args.method != "milp":
+            result = solve(instance, args.method)
+        else:
+            result = solve(instance, "milp", params, warm, progress=sys.stderr)
+    except Interrupted as exc:
+        result = exc.result
     if args.schedule_out and result.verified and result.schedule is not None:
         write_atomic(args.schedule_out, dumps(result.schedule.to_dict()), "--schedule-out")
         print(f"uavmilp: wrote the {result.uavs}-UAV schedule to {args.schedule_out}", file=sys.stderr)
-    print(json.dumps(result.to_dict()) if args.json else result.summary())
+    print(json.dumps(result.to_dict()) if args.json else result.summary(), flush=True)
+    if result.status == "interrupted":
+        return 130
     return 1 if result.status == "error" else 0
 
 

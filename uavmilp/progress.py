@@ -1,8 +1,9 @@
 """Run control: one time budget for a whole run, and progress lines on stderr.
 
-A :class:`Clock` starts when the run starts (the CLI starts it before reading
-the instance), so ``--time-limit`` covers every phase: warm start, network,
-build, hand-off, LP bound and search. :class:`Progress` prints a line when a
+A :class:`Clock` starts when a solve starts, so ``--time-limit`` covers every
+phase of it: warm start, network, build, hand-off, LP bound and search; it
+also carries the run's interrupt flag (a Ctrl-C seen anywhere stops every
+later step). :class:`Progress` prints a line when a
 phase starts and, from a background thread, at least every
 ``Progress.heartbeat_s`` seconds while it runs, so a long phase that cannot
 report by itself (a Pyomo compile, a network enumeration) never leaves the
@@ -20,11 +21,16 @@ from typing import IO
 
 
 class OutOfTime(Exception):
-    """The run's time budget is spent."""
+    """The run's time budget is spent (or the run was interrupted)."""
 
 
 class Clock:
-    """Wall-clock budget of one run.
+    """Wall-clock budget of one run, and whether the run was interrupted.
+
+    A clock is never changed by the steps that read it: a step that needs a
+    budget of its own takes a derived clock (:meth:`sub`, :meth:`limited`),
+    which expires no later than its parent and shares its interrupt flag, so a
+    Ctrl-C seen by any step stops the whole run.
 
     Parameters
     ----------
@@ -32,32 +38,53 @@ class Clock:
         Seconds for the whole run, or None for no limit.
     """
 
-    def __init__(self, limit_s: float | None = None) -> None:
+    def __init__(self, limit_s: float | None = None, *, parent: Clock | None = None) -> None:
         self.start = time.perf_counter()
         self.limit_s = limit_s
+        self._parent = parent
+        self._interrupt: threading.Event = threading.Event() if parent is None else parent._interrupt
 
     def elapsed(self) -> float:
-        """Seconds since the run started."""
+        """Seconds since this clock started."""
         return time.perf_counter() - self.start
 
     def left(self) -> float:
         """Seconds left (``inf`` without a limit, never below 0)."""
-        if self.limit_s is None:
-            return math.inf
-        return max(0.0, self.limit_s - self.elapsed())
+        own = math.inf if self.limit_s is None else max(0.0, self.limit_s - self.elapsed())
+        return own if self._parent is None else min(own, self._parent.left())
+
+    def overrun(self) -> float:
+        """Seconds past the deadline (0 before it, or without one)."""
+        own = 0.0 if self.limit_s is None else max(0.0, self.elapsed() - self.limit_s)
+        return own if self._parent is None else max(own, self._parent.overrun())
+
+    @property
+    def interrupted(self) -> bool:
+        """True once the run was interrupted (Ctrl-C, SIGTERM)."""
+        return self._interrupt.is_set()
+
+    def interrupt(self) -> None:
+        """Mark the run interrupted: from now on every step sees the clock as expired."""
+        self._interrupt.set()
 
     def expired(self) -> bool:
-        return self.left() <= 0.0
+        return self.interrupted or self.left() <= 0.0
 
     def sub(self, share: float) -> Clock:
-        """A clock for part of the run: ``share`` of the time left (no limit without one)."""
+        """A derived clock for part of the run: ``share`` of the time left (no limit without one)."""
         left = self.left()
-        return Clock(None if math.isinf(left) else left * share)
+        return Clock(None if math.isinf(left) else left * share, parent=self)
+
+    def limited(self, limit_s: float | None) -> Clock:
+        """A derived clock that also stops after ``limit_s`` seconds (None: the parent's limit only)."""
+        return Clock(limit_s, parent=self)
 
     def check(self) -> None:
-        """Raise :class:`OutOfTime` once the budget is spent."""
+        """Raise :class:`OutOfTime` once the budget is spent (or the run was interrupted)."""
+        if self.interrupted:
+            raise OutOfTime("the run was interrupted")
         if self.expired():
-            raise OutOfTime(f"the time limit of {self.limit_s:g} s is spent")
+            raise OutOfTime("the time limit is spent")
 
 
 class Progress:

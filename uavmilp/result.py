@@ -35,6 +35,7 @@ class Status(enum.StrEnum):
     FEASIBLE = "feasible"
     INFEASIBLE = "infeasible"
     NO_SOLUTION = "no_solution"
+    INTERRUPTED = "interrupted"
     ERROR = "error"
 
 
@@ -46,6 +47,7 @@ class Termination(enum.StrEnum):
     OPTIMAL = "optimal"  # HiGHS proved optimality
     INFEASIBLE = "infeasible"  # proven infeasible
     CUTOFF = "cutoff"  # proven: no schedule below the objective cutoff
+    GAP_LIMIT = "gap_limit"  # HiGHS stopped at its gap tolerance (it says "optimal"; its objective is no bound)
     TIME_LIMIT = "time_limit"
     ITERATION_LIMIT = "iteration_limit"
     INTERRUPTED = "interrupted"
@@ -176,6 +178,7 @@ class MilpStats:
     lp_s: float | None = None
     search_s: float | None = None
     lp_bound: int | None = None
+    lp_model: str | None = None
     dual_bound: float | None = None
     nodes: int | None = None
     highs_status: str | None = None

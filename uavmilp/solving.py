@@ -6,6 +6,11 @@ is the only one that knows both sides: it holds the warm-start policy (which
 heuristics feed the MILP), proves infeasibility and lower bounds the same way
 for every method, verifies every schedule, and turns what a method found into
 a :class:`~uavmilp.result.Result` by one status rule (see uavmilp.result).
+
+A physical instance is discretised once here and the slotted instance passed
+on. A Ctrl-C (``KeyboardInterrupt``) during a solve ends it with status
+``interrupted``, the best verified schedule and the best proven bound, raised
+as :class:`Interrupted` with that result attached (docs/choices.md).
 """
 
 from __future__ import annotations
@@ -22,8 +27,9 @@ from .errors import InputError
 from .heuristics import HEURISTICS, Heuristic, HeuristicFailed
 from .heuristics.base import AnyInstance
 from .instance import SlottedInstance
+from .limits import estimate_size
 from .milp.params import MilpParams
-from .milp.solve import WarmStart, run_milp
+from .milp.solve import MilpOutcome, WarmStart, run_milp
 from .physical import PhysicalInstance
 from .progress import Clock, Progress
 from .result import BoundSource, Result, Stats, Status, Termination
@@ -31,6 +37,7 @@ from .schedule import Schedule
 from .verify import Report, verify
 
 EXACT = "milp"
+WARM_START_SHARE = 0.25  # a warm-start heuristic runs only if its estimated time fits this share of the time left
 
 
 def methods() -> tuple[str, ...]:
@@ -38,16 +45,31 @@ def methods() -> tuple[str, ...]:
     return (*HEURISTICS, EXACT)
 
 
-METHODS: tuple[str, ...] = methods()
 _NO_SCHEDULE = {
     Termination.TIME_LIMIT,
     Termination.ITERATION_LIMIT,
+    Termination.GAP_LIMIT,
     Termination.INTERRUPTED,
     Termination.MEMORY_LIMIT,
     Termination.TOO_LARGE,
     Termination.UNSUPPORTED,
     Termination.CUTOFF,
 }
+
+
+class Interrupted(KeyboardInterrupt):
+    """A solve stopped by Ctrl-C (or SIGTERM on the command line).
+
+    ``result`` is what the run had when it stopped: status ``interrupted``,
+    the best verified schedule (if any) and the best proven bound.
+    """
+
+    def __init__(self, result: Result) -> None:
+        super().__init__(result)
+        self.result = result
+
+    def __str__(self) -> str:
+        return f"the solve was interrupted: {self.result.uavs} UAVs (verified), bound {self.result.bound}"
 
 
 @dataclass(frozen=True)
@@ -78,11 +100,11 @@ def solve(
     Parameters
     ----------
     instance
-        A slotted or a physical instance (physical ones are discretized; SM and
-        CLE find their cycles in continuous time on them).
+        A slotted or a physical instance (physical ones are discretized once;
+        SM and CLE find their cycles in continuous time on them).
     method
         ``"sm"``, ``"cle"``, ``"spares"``, ``"cycles-opt"`` or ``"milp"``
-        (:data:`METHODS`).
+        (:func:`methods`).
     params
         MILP parameters; only for ``"milp"``.
     warm_start
@@ -90,8 +112,8 @@ def solve(
     progress
         A stream for progress lines (``sys.stderr``), or None for none.
     clock
-        The run's clock, when the run started before this call (the CLI
-        starts it before reading the instance).
+        A clock of the caller's (a shared deadline, or an interrupt flag to
+        share); the run derives its own from it and never changes it.
 
     Returns
     -------
@@ -103,6 +125,8 @@ def solve(
     InputError
         For an unknown method, parameters given to a heuristic, or a warm
         start that does not verify.
+    Interrupted
+        On Ctrl-C, with the result so far attached (``.result``).
     """
     if method == EXACT:
         return solve_milp(instance, params, warm_start, progress=progress, clock=clock)
@@ -111,9 +135,14 @@ def solve(
         raise InputError("method", method, f"must be one of {', '.join(methods())}")
     if params is not None or warm_start is not None:
         raise InputError("params", params, f"MILP parameters and warm starts apply to method {EXACT!r} only")
-    clock = clock or Clock()
+    own = Clock() if clock is None else clock.limited(None)
     slot = as_slotted(instance)
-    return _make_result(instance, slot, _heuristic_answer(heuristic, instance, slot), clock)
+    try:
+        answer = _heuristic_answer(heuristic, instance, slot)
+    except KeyboardInterrupt:
+        own.interrupt()
+        answer = _Answer(heuristic.name, None, Termination.INTERRUPTED, message="interrupted")
+    return _finish(instance, slot, answer, own)
 
 
 def solve_milp(
@@ -126,37 +155,55 @@ def solve_milp(
 ) -> Result:
     """Solve ``instance`` exactly (see :func:`solve`); never raises for solver trouble."""
     params = params or MilpParams()
-    clock = clock or Clock(params.time_limit_s)
-    clock.limit_s = params.time_limit_s
+    own = Clock(params.time_limit_s) if clock is None else clock.limited(params.time_limit_s)
     slot = as_slotted(instance)
-    reporter = Progress(progress, clock)
+    reporter = Progress(progress, own)
     infeasible = _proven_infeasible(slot)
     if infeasible is not None:
-        return _make_result(instance, slot, _Answer(EXACT, None, Termination.INFEASIBLE, infeasible=infeasible), clock)
+        return _finish(instance, slot, _Answer(EXACT, None, Termination.INFEASIBLE, infeasible=infeasible), own)
     warm = _user_warm_start(slot, warm_start) if warm_start is not None else None
-    if warm is None and params.warm_start:
-        with reporter.phase("warm start", "best verified heuristic schedule"):
-            warm = _best_heuristic(instance, slot, clock)
     bound = combinatorial_bound(slot) or slot.subareas
-    if warm is not None and warm.schedule.fleet <= bound and not params.force and params.export is None:
-        msg = f"the {warm.method} schedule meets the combinatorial bound: optimal without a MILP solve"
-        answer = _Answer(EXACT, warm.schedule, Termination.BOUND_MET, bound, BoundSource.COMBINATORIAL, message=msg)
-        return _make_result(instance, slot, answer, clock)
     try:
-        out = run_milp(slot, params, warm, bound, slot.max_uavs, clock, reporter)
+        if warm is None and params.warm_start:
+            with reporter.phase("warm start", "the best verified heuristic schedule"):
+                warm = _best_heuristic(instance, slot, own)
+        if warm is not None and warm.schedule.fleet <= bound and not params.force and params.export is None:
+            msg = f"the {warm.method} schedule meets the combinatorial bound: optimal without a MILP solve"
+            answer = _Answer(EXACT, warm.schedule, Termination.BOUND_MET, bound, BoundSource.COMBINATORIAL, message=msg)
+            return _finish(instance, slot, answer, own)
+        out = run_milp(slot, params, warm, bound, slot.max_uavs, own, reporter)
     except InputError:
         raise
+    except KeyboardInterrupt:  # between the steps (each step catches its own)
+        own.interrupt()
+        out = _warm_outcome(warm, bound, Termination.INTERRUPTED, "interrupted")
     except Exception as exc:  # a solver failure is a status; the verified warm start stands
         why = f"the solver failed ({type(exc).__name__}: {exc})"
-        term = Termination.SOLVER_ERROR
-        answer = _Answer(
-            EXACT, None if warm is None else warm.schedule, term, bound, BoundSource.COMBINATORIAL, message=why
-        )
-        return _make_result(instance, slot, answer, clock)
-    answer = _Answer(
-        EXACT, out.schedule, out.termination, out.bound, out.bound_source, out.infeasible, out.message, out.stats
-    )
-    return _make_result(instance, slot, answer, clock)
+        out = _warm_outcome(warm, bound, Termination.SOLVER_ERROR, why)
+    return _finish(instance, slot, _milp_answer(out, warm), own)
+
+
+def _warm_outcome(warm: WarmStart | None, bound: int, term: Termination, why: str) -> MilpOutcome:
+    schedule = None if warm is None else warm.schedule
+    return MilpOutcome(schedule, False, bound, BoundSource.COMBINATORIAL, term, None, why, None)
+
+
+def _milp_answer(out: MilpOutcome, warm: WarmStart | None) -> _Answer:
+    message = out.message
+    if not out.from_model and out.schedule is not None and warm is not None and out.schedule is warm.schedule:
+        message = f"{message}; the verified {warm.method} schedule stands" if message else message
+    term, bound, source = out.termination, out.bound, out.bound_source
+    return _Answer(EXACT, out.schedule, term, bound, source, out.infeasible, message, out.stats)
+
+
+def _finish(instance: AnyInstance, slot: SlottedInstance, answer: _Answer, clock: Clock) -> Result:
+    """The Result; on an interrupted run, raised as :class:`Interrupted`."""
+    if clock.interrupted and answer.termination != Termination.INTERRUPTED:
+        answer = _Answer(**{**answer.__dict__, "termination": Termination.INTERRUPTED})
+    result = _make_result(instance, slot, answer, clock)
+    if result.status == Status.INTERRUPTED:
+        raise Interrupted(result)
+    return result
 
 
 def _heuristic_answer(heuristic: Heuristic, instance: AnyInstance, slot: SlottedInstance) -> _Answer:
@@ -164,7 +211,7 @@ def _heuristic_answer(heuristic: Heuristic, instance: AnyInstance, slot: Slotted
     if infeasible is not None:
         return _Answer(heuristic.name, None, Termination.INFEASIBLE, infeasible=infeasible)
     try:
-        run = heuristic.run(instance)
+        run = heuristic.run(instance, slot)
     except HeuristicFailed as exc:
         return _Answer(heuristic.name, None, Termination.UNSUPPORTED, message=f"{heuristic.name}: {exc}")
     return _Answer(heuristic.name, run.schedule, Termination.COMPLETED, stats=run.stats)
@@ -177,13 +224,18 @@ def warm_start_candidates(slot: SlottedInstance) -> list[Heuristic]:
 
 
 def _best_heuristic(instance: AnyInstance, slot: SlottedInstance, clock: Clock) -> WarmStart | None:
-    """The smallest verified heuristic schedule within ``max_uavs``, or None."""
+    """The smallest verified heuristic schedule within ``max_uavs``, or None.
+
+    A heuristic runs only while its estimated run time (uavmilp.limits) fits
+    a share of the time left, so the warm start never eats a short time limit.
+    """
     best: WarmStart | None = None
+    need_s = estimate_size(slot).seconds
     for h in warm_start_candidates(slot):
-        if best is not None and clock.expired():
+        if clock.expired() or need_s > WARM_START_SHARE * clock.left():
             break
         try:
-            schedule = h.run(instance).schedule
+            schedule = h.run(instance, slot).schedule
         except Exception:  # HeuristicFailed, or a heuristic's bug: the MILP does without it
             continue
         if not verify(slot, schedule).ok:
@@ -258,11 +310,13 @@ def _judge(
 ) -> tuple[Status, int | None, Schedule | None, Report | None, str]:
     """The status rule: (status, verified fleet, schedule, report, message)."""
     message = answer.message
+    interrupted = answer.termination == Termination.INTERRUPTED
     if answer.infeasible is not None:
         return Status.INFEASIBLE, None, None, None, message or answer.infeasible
     schedule = answer.schedule
     if schedule is None:
-        return (Status.NO_SOLUTION if answer.termination in _NO_SCHEDULE else Status.ERROR), None, None, None, message
+        status = Status.NO_SOLUTION if answer.termination in _NO_SCHEDULE else Status.ERROR
+        return (Status.INTERRUPTED if interrupted else status), None, None, None, message
     try:
         report = verify(slot, schedule)
     except InputError as exc:  # a method made a schedule of the wrong shape: a bug, not bad input
@@ -274,7 +328,7 @@ def _judge(
         why = f"the {answer.method} schedule needs {report.fleet} UAVs, more than max_uavs = {slot.max_uavs}"
         return Status.NO_SOLUTION, None, None, report, why
     status = Status.OPTIMAL if bound is not None and bound >= report.fleet else Status.FEASIBLE
-    return status, report.fleet, schedule, report, message
+    return (Status.INTERRUPTED if interrupted else status), report.fleet, schedule, report, message
 
 
 def _best_bound(slot: SlottedInstance, answer: _Answer) -> tuple[int | None, BoundSource | None]:
@@ -285,4 +339,4 @@ def _best_bound(slot: SlottedInstance, answer: _Answer) -> tuple[int | None, Bou
     return cheap, None if cheap is None else BoundSource.COMBINATORIAL
 
 
-__all__ = ["EXACT", "METHODS", "methods", "solve", "solve_milp", "warm_start_candidates"]
+__all__ = ["EXACT", "Interrupted", "methods", "solve", "solve_milp", "warm_start_candidates"]

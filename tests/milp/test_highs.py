@@ -1,23 +1,35 @@
 """The HiGHS route: every model status has a termination, threads can change
-between solves, and bounds are rounded up safely."""
+between solves and differ between two solves at once, options go through one
+funnel, a gap tolerance is never an optimum, and a Ctrl-C stops HiGHS."""
 
 from __future__ import annotations
 
+import _thread
+import threading
+import time
+
 import highspy
 import numpy as np
+import pytest
 import scipy.sparse as sp
 
-from uavmilp.milp.highs import TERMINATION, MatrixModel, ceil_bound, load, solve_mip
+from uavmilp.errors import InputError
+from uavmilp.generate import Energies, generate
+from uavmilp.milp.aggregated import matrix_from_network
+from uavmilp.milp.highs import MatrixModel, ceil_bound, load, new_highs, set_options, solve_mip, termination_map
+from uavmilp.milp.network import build_network
 from uavmilp.progress import Clock, silent
 from uavmilp.result import Termination
 
 
 def test_every_model_status_is_mapped():
     statuses = [getattr(highspy.HighsModelStatus, n) for n in dir(highspy.HighsModelStatus) if n.startswith("k")]
-    assert set(statuses) <= set(TERMINATION)
-    assert TERMINATION[highspy.HighsModelStatus.kOptimal] == Termination.OPTIMAL
-    assert TERMINATION[highspy.HighsModelStatus.kTimeLimit] == Termination.TIME_LIMIT
-    assert TERMINATION[highspy.HighsModelStatus.kInfeasible] == Termination.INFEASIBLE
+    table = termination_map()
+    assert set(statuses) <= set(table)
+    assert table[highspy.HighsModelStatus.kOptimal] == Termination.OPTIMAL
+    assert table[highspy.HighsModelStatus.kTimeLimit] == Termination.TIME_LIMIT
+    assert table[highspy.HighsModelStatus.kInfeasible] == Termination.INFEASIBLE
+    assert table[highspy.HighsModelStatus.kInterrupt] == Termination.INTERRUPTED
 
 
 def _knapsack() -> MatrixModel:
@@ -35,8 +47,63 @@ def _knapsack() -> MatrixModel:
 
 def test_threads_may_change_between_solves():
     for threads in (1, 2, None, 1):
-        run = solve_mip(load(_knapsack(), threads), 10.0, None, silent(Clock()))
+        options = [] if threads is None else [("threads", threads)]
+        run = solve_mip(load(_knapsack(), options), Clock(10.0), None, silent())
         assert run.termination == Termination.OPTIMAL and run.objective == -1.0
+
+
+def test_two_solves_in_two_threads_with_different_thread_counts():
+    out: dict[int, Termination] = {}
+
+    def go(threads: int) -> None:
+        out[threads] = solve_mip(load(_knapsack(), [("threads", threads)]), Clock(10.0), None, silent()).termination
+
+    workers = [threading.Thread(target=go, args=(k,)) for k in (1, 2)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join(30)
+    assert out == {1: Termination.OPTIMAL, 2: Termination.OPTIMAL}
+
+
+def test_an_unknown_option_is_bad_input_naming_it():
+    with pytest.raises(InputError, match="no_such_option"):
+        set_options(new_highs(), [("no_such_option", 1)])
+    with pytest.raises(InputError, match="threads"):
+        set_options(new_highs(), [("threads", "many")])
+
+
+def _slow_model() -> MatrixModel:
+    # the line of 6 at T = 36: HiGHS needs minutes to close its gap of one UAV
+    inst = generate("line", n=6, horizon=36, energies=Energies())
+    return matrix_from_network(build_network(inst), 11, None)
+
+
+def test_a_keyboard_interrupt_stops_highs_within_seconds_and_keeps_its_bound():
+    h = load(_slow_model(), [("threads", 1)])
+    clock = Clock()
+    timer = threading.Timer(2.0, _thread.interrupt_main)  # what a Ctrl-C does to the main thread
+    timer.start()
+    t0 = time.perf_counter()
+    run = solve_mip(h, clock, None, silent())
+    took = time.perf_counter() - t0
+    timer.join()
+    assert run.termination == Termination.INTERRUPTED and clock.interrupted
+    assert took < 10.0
+    # Stopped through its callbacks, HiGHS reports its bound; abandoned in its root LP (where it checks
+    # for no interrupt), no bound was seen yet, and the caller keeps the bounds it had before.
+    assert run.highs_status == "abandoned after an interrupt" or run.dual_bound >= 10.8
+    # HiGHS is left in a state to solve again
+    again = solve_mip(load(_knapsack()), Clock(10.0), None, silent())
+    assert again.termination == Termination.OPTIMAL
+
+
+def test_a_gap_tolerance_is_a_gap_limit_not_an_optimum():
+    h = load(_slow_model(), [("threads", 1)])
+    run = solve_mip(h, Clock(60.0), 0.2, silent())
+    assert run.x is not None and run.dual_bound is not None
+    if ceil_bound(run.dual_bound) < round(run.objective):
+        assert run.termination == Termination.GAP_LIMIT
 
 
 def test_feasibility_check():

@@ -1,7 +1,7 @@
 """What a heuristic is: the :class:`Heuristic` protocol and what it returns.
 
 A heuristic turns an instance into a slotted schedule and its statistics. It
-does not verify, bound or judge its own schedule: :mod:`uavmilp.solve` does
+does not verify, bound or judge its own schedule: :mod:`uavmilp.solving` does
 that for every method alike, so a heuristic needs no solver and knows nothing
 of the MILP side.
 """
@@ -27,10 +27,8 @@ class HeuristicFailed(Exception):
 
 @dataclass(frozen=True)
 class HeuristicRun:
-    """A heuristic's output: the slotted instance it scheduled, the schedule
-    and the method's statistics."""
+    """A heuristic's output: the schedule and the method's statistics."""
 
-    instance: SlottedInstance
     schedule: Schedule
     stats: CycleStats | SparesStats
 
@@ -54,6 +52,9 @@ class Heuristic(Protocol):
     summary: str
     warm_start_max_subareas: int | None
 
-    def run(self, instance: AnyInstance) -> HeuristicRun:
-        """Schedule ``instance``; raise :class:`HeuristicFailed` if it cannot."""
+    def run(self, instance: AnyInstance, slotted: SlottedInstance | None = None) -> HeuristicRun:
+        """Schedule ``instance``; raise :class:`HeuristicFailed` if it cannot.
+
+        ``slotted`` is ``instance`` discretised (the solve layer does it once
+        per run); None: the heuristic discretises it itself."""
         ...

@@ -189,10 +189,10 @@ def find_cycles(method: str, instance: AnyInstance) -> CycleSolution:
     return sm(setting) if method == "sm" else cle(setting)
 
 
-def _cycle_run(method: str, instance: AnyInstance) -> HeuristicRun:
+def _cycle_run(method: str, instance: AnyInstance, slotted: SlottedInstance | None) -> HeuristicRun:
     """Cycles, then their verified slotted hand-off schedule."""
     solution = find_cycles(method, instance)
-    slot_inst = as_slotted(instance)
+    slot_inst = as_slotted(instance) if slotted is None else slotted
     paths = [c.subareas for c in solution.cycles]
     built: BuiltSchedule
     if slot_inst.mode == "periodic":
@@ -212,7 +212,7 @@ def _cycle_run(method: str, instance: AnyInstance) -> HeuristicRun:
         for c, b in zip(solution.cycles, built.cycles)
     )
     setting = "continuous" if isinstance(instance, PhysicalInstance) else "slotted"
-    return HeuristicRun(slot_inst, schedule, CycleStats(cycles, solution.paper_uavs, setting, notes=built.notes))
+    return HeuristicRun(schedule, CycleStats(cycles, solution.paper_uavs, setting, notes=built.notes))
 
 
 class SM:
@@ -222,8 +222,8 @@ class SM:
     summary = "the paper's straightforward method: every subarea its own cycle with its own spare"
     warm_start_max_subareas: int | None = None
 
-    def run(self, instance: AnyInstance) -> HeuristicRun:
-        return _cycle_run("sm", instance)
+    def run(self, instance: AnyInstance, slotted: SlottedInstance | None = None) -> HeuristicRun:
+        return _cycle_run("sm", instance, slotted)
 
 
 class CLE:
@@ -233,5 +233,5 @@ class CLE:
     summary = "the paper's cycles with limited energy (Algorithm 1): nearest-neighbour cycles, one spare each"
     warm_start_max_subareas: int | None = None
 
-    def run(self, instance: AnyInstance) -> HeuristicRun:
-        return _cycle_run("cle", instance)
+    def run(self, instance: AnyInstance, slotted: SlottedInstance | None = None) -> HeuristicRun:
+        return _cycle_run("cle", instance, slotted)

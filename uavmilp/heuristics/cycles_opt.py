@@ -261,12 +261,12 @@ class CyclesOpt:
     summary = "the cheapest partition of the subareas into the paper's hand-off cycles (set partitioning)"
     warm_start_max_subareas: int | None = 12
 
-    def run(self, instance: AnyInstance) -> HeuristicRun:
-        inst = as_slotted(instance)
+    def run(self, instance: AnyInstance, slotted: SlottedInstance | None = None) -> HeuristicRun:
+        inst = as_slotted(instance) if slotted is None else slotted
         out = run(inst)
         cycles = tuple(CycleInfo(b.subareas, b.spares, b.spares, b.dwell_slots) for b in out.built.cycles)
         among = "all cycle partitions" if out.exhaustive else "the generated candidate cycles"
         if inst.mode == "periodic":
             among += " (rotations whose dwell divides the period)"
         stats = CycleStats(cycles, None, "slotted", out.candidates, among, out.built.notes)
-        return HeuristicRun(inst, out.built.schedule, stats)
+        return HeuristicRun(out.built.schedule, stats)

@@ -195,14 +195,14 @@ class Spares:
     summary = "shared spares: every subarea relieved directly from the station out of one staggered pool"
     warm_start_max_subareas: int | None = None
 
-    def run(self, instance: AnyInstance) -> HeuristicRun:
-        inst = as_slotted(instance)
+    def run(self, instance: AnyInstance, slotted: SlottedInstance | None = None) -> HeuristicRun:
+        inst = as_slotted(instance) if slotted is None else slotted
         if inst.mode == "periodic":
             p, schedule = build_periodic(inst)
         else:
             p = plan(inst)
             schedule = build(inst, p)
-        return HeuristicRun(inst, schedule, SparesStats(inst.subareas + p.peak, max(p.dwell[1:])))
+        return HeuristicRun(schedule, SparesStats(inst.subareas + p.peak, max(p.dwell[1:])))
 
 
 def uniform_fleet(subareas: int, dwell: int, charge_slots: int) -> int:

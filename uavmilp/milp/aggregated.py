@@ -19,7 +19,6 @@ import time
 from typing import Any
 
 import numpy as np
-import pyomo.environ as pyo
 import scipy.sparse as sp
 
 from ..instance import SlottedInstance
@@ -134,6 +133,8 @@ def matrix_from_network(net: Network, fleet_bound: int, max_fleet: int | None) -
 
 def build_aggregated_model(net: Network, fleet_bound: int | None = None, max_fleet: int | None = None) -> Any:
     """The same model as a Pyomo ``ConcreteModel`` (for inspection and export)."""
+    import pyomo.environ as pyo
+
     inst = net.instance
     mdl = pyo.ConcreteModel(name=f"aggregated[{inst.name}]")
     mdl.A = pyo.RangeSet(0, net.arcs - 1)
@@ -234,7 +235,3 @@ class Aggregated:
             search_cost=np.append((net.arc_kind == MOVE).astype(float), 0.0),
             capped_columns=np.arange(net.arcs + 1),
         )
-
-    def pyomo_model(self, instance: SlottedInstance, spec: BuildSpec) -> Any:
-        net = build_network(instance, spec.kind, spec.resolution)  # type: ignore[arg-type]
-        return build_aggregated_model(net, spec.fleet_bound, spec.max_fleet)

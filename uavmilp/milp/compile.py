@@ -13,16 +13,8 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from pyomo.repn.plugins.standard_form import LinearStandardFormCompiler
 
 from .highs import MatrixModel
-
-try:  # Pyomo >= 6.11 names the row format; 6.10 has the mixed_form flag
-    from pyomo.repn.plugins.standard_form import StandardFormFormat
-
-    _MIXED: dict[str, Any] = {"format": StandardFormFormat.MIXED_STANDARD_FORM}
-except ImportError:  # pragma: no cover
-    _MIXED = {"mixed_form": True}
 
 Key = tuple[str, Any]
 
@@ -32,7 +24,15 @@ def compile_model(model: Any, cut: str = "fleet_at_least_bound") -> tuple[Matrix
 
     ``cut`` names the constraint whose row becomes ``fleet_cut_row``.
     """
-    info = LinearStandardFormCompiler().write(model, **_MIXED)
+    from pyomo.repn.plugins.standard_form import LinearStandardFormCompiler
+
+    try:  # Pyomo >= 6.11 names the row format; 6.10 has the mixed_form flag
+        from pyomo.repn.plugins.standard_form import StandardFormFormat
+
+        mixed: dict[str, Any] = {"format": StandardFormFormat.MIXED_STANDARD_FORM}
+    except ImportError:  # pragma: no cover
+        mixed = {"mixed_form": True}
+    info = LinearStandardFormCompiler().write(model, **mixed)
     ncol = len(info.columns)
     lower = np.array([-math.inf if v.lb is None else v.lb for v in info.columns], dtype=float)
     upper = np.array([math.inf if v.ub is None else v.ub for v in info.columns], dtype=float)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -18,7 +18,13 @@ from ..instance import SlottedInstance
 from ..progress import Clock, Progress
 from ..schedule import Schedule
 from .highs import MatrixModel
+from .network import Kind
 from .params import MilpParams
+
+Verdict = Literal["agrees", "disagrees", "undecided"]
+CrossCheck = Callable[[int, Clock], tuple[Verdict, Schedule | None]]
+"""Given k and a clock: does the state network agree that no schedule has at most k UAVs?
+(the verdict, and a schedule with at most k UAVs when the network found one)"""
 
 
 class NoCoverArc(Exception):
@@ -55,7 +61,7 @@ class BuildSpec:
 
     fleet_bound: int
     max_fleet: int | None
-    kind: str = "exact"
+    kind: Kind = "exact"
     resolution: float | None = None
     memory_bytes: float = 4e9
     symmetry: bool = True
@@ -92,6 +98,18 @@ class BuiltModel:
     capped_columns
         Columns no larger than the fleet (arc flows): the descent bounds them
         by the fleet it tries, which HiGHS's propagation needs.
+    energy_in_rows
+        Batteries are continuous rows, met within HiGHS's feasibility tolerance
+        (1e-6 of E, looser than the verifier's 1e-9): a solution may overdraw
+        by that much, and is then dropped, never reported.
+    relaxation
+        A stronger LP relaxation of the same slotted instance (the state
+        network), whose LP value bounds the fleet instead of this model's own
+        LP; with ``relaxation_name`` for the statistics.
+    cross_check
+        Proofs of this model ("no schedule has at most k UAVs") are taken only
+        when this check, on the state network, agrees (docs/bounds.md); None:
+        the model's proofs stand on their own.
     """
 
     matrix: MatrixModel
@@ -106,6 +124,10 @@ class BuiltModel:
     highs_options: tuple[tuple[str, float], ...] = ()
     search_cost: np.ndarray | None = None
     capped_columns: np.ndarray | None = None
+    energy_in_rows: bool = False
+    relaxation: MatrixModel | None = None
+    relaxation_name: str | None = None
+    cross_check: CrossCheck | None = None
 
 
 @runtime_checkable
@@ -135,8 +157,4 @@ class Formulation(Protocol):
     def build(self, instance: SlottedInstance, spec: BuildSpec, progress: Progress, clock: Clock) -> BuiltModel:
         """The model in matrix form; raises NoCoverArc, ModelTooLarge or
         OutOfTime (from the clock)."""
-        ...
-
-    def pyomo_model(self, instance: SlottedInstance, spec: BuildSpec) -> Any:
-        """The same model as a Pyomo ``ConcreteModel``, for inspection and export."""
         ...

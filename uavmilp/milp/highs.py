@@ -2,57 +2,86 @@
 
 * :class:`MatrixModel` is a MILP as sparse matrices (what a formulation builds,
   directly or by compiling its Pyomo model);
-* :func:`new_highs` makes a quiet Highs instance with the thread count set
-  before anything starts HiGHS's global scheduler (HiGHS fixes the thread
-  count of its scheduler at the first run of a process; a later, different
-  ``threads`` option makes every solve fail, so the scheduler is reset when
-  the count changes);
-* :data:`TERMINATION` maps every ``HighsModelStatus`` to a
+* :func:`new_highs` makes a quiet Highs instance; every option goes through
+  :func:`set_options`, the one funnel (the user's ``MilpParams.highs_options``
+  included), which refuses an option HiGHS does not know;
+* :func:`run` runs HiGHS in a thread of its own and waits for it. The wait is
+  where a Ctrl-C (``KeyboardInterrupt``) arrives: it stops HiGHS through its
+  interrupt callbacks within a second or so and marks the run's clock
+  interrupted, and a deadline that HiGHS overruns is enforced the same way.
+  A thread per run also gives each run its own HiGHS task scheduler, so runs
+  with different ``threads`` options, or two runs in two threads of one
+  process, do not disturb each other (there is no process-wide state here);
+* :func:`termination_of` maps every ``HighsModelStatus`` to a
   :class:`~uavmilp.result.Termination`, as linopy's ``Highs`` class does;
-* :func:`lp_bound` and :func:`solve_mip` run HiGHS and return plain numbers.
+* :func:`lp_bound` and :func:`solve_mip` return plain numbers.
+
+highspy is imported on first use, so importing this module (and the CLI)
+stays cheap.
 """
 
 from __future__ import annotations
 
+import functools
 import math
-import os
 import sys
+import threading
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-import highspy
 import numpy as np
 import scipy.sparse as sp
 
-from ..progress import Progress
+from ..errors import InputError
+from ..progress import Clock, Progress
 from ..result import Termination
 
 INT_TOL = 1e-6  # an objective within this of an integer counts as that integer
+OVERRUN_S = 1.0  # past the deadline by this much, HiGHS is stopped by its interrupt callback
 
-_MS = highspy.HighsModelStatus
-TERMINATION: dict[highspy.HighsModelStatus, Termination] = {
-    _MS.kNotset: Termination.SOLVER_ERROR,
-    _MS.kLoadError: Termination.SOLVER_ERROR,
-    _MS.kModelError: Termination.SOLVER_ERROR,
-    _MS.kPresolveError: Termination.SOLVER_ERROR,
-    _MS.kSolveError: Termination.SOLVER_ERROR,
-    _MS.kPostsolveError: Termination.SOLVER_ERROR,
-    _MS.kModelEmpty: Termination.SOLVER_ERROR,
-    _MS.kMemoryLimit: Termination.MEMORY_LIMIT,
-    _MS.kOptimal: Termination.OPTIMAL,
-    _MS.kInfeasible: Termination.INFEASIBLE,
-    _MS.kUnboundedOrInfeasible: Termination.SOLVER_ERROR,  # a fleet is never unbounded
-    _MS.kUnbounded: Termination.SOLVER_ERROR,
-    _MS.kObjectiveBound: Termination.CUTOFF,  # proven: nothing better than the objective bound
-    _MS.kObjectiveTarget: Termination.BOUND_MET,  # the target is only ever set to a proven bound
-    _MS.kTimeLimit: Termination.TIME_LIMIT,
-    _MS.kIterationLimit: Termination.ITERATION_LIMIT,
-    _MS.kSolutionLimit: Termination.ITERATION_LIMIT,
-    _MS.kInterrupt: Termination.INTERRUPTED,
-    _MS.kHighsInterrupt: Termination.INTERRUPTED,  # type: ignore[attr-defined]
-    _MS.kUnknown: Termination.SOLVER_ERROR,
-}
+Option = tuple[str, bool | int | float | str]
+
+
+def _highspy() -> Any:
+    import highspy
+
+    return highspy
+
+
+@functools.cache
+def termination_map() -> dict[Any, Termination]:
+    """Every ``HighsModelStatus`` and the :class:`Termination` it means."""
+    ms = _highspy().HighsModelStatus
+    table = {
+        "kNotset": Termination.SOLVER_ERROR,
+        "kLoadError": Termination.SOLVER_ERROR,
+        "kModelError": Termination.SOLVER_ERROR,
+        "kPresolveError": Termination.SOLVER_ERROR,
+        "kSolveError": Termination.SOLVER_ERROR,
+        "kPostsolveError": Termination.SOLVER_ERROR,
+        "kModelEmpty": Termination.SOLVER_ERROR,
+        "kMemoryLimit": Termination.MEMORY_LIMIT,
+        "kOptimal": Termination.OPTIMAL,
+        "kInfeasible": Termination.INFEASIBLE,
+        "kUnboundedOrInfeasible": Termination.SOLVER_ERROR,  # a fleet is never unbounded
+        "kUnbounded": Termination.SOLVER_ERROR,
+        "kObjectiveBound": Termination.CUTOFF,  # proven: nothing better than the objective bound
+        "kObjectiveTarget": Termination.SOLVER_ERROR,  # uavmilp never sets a target
+        "kTimeLimit": Termination.TIME_LIMIT,
+        "kIterationLimit": Termination.ITERATION_LIMIT,
+        "kSolutionLimit": Termination.ITERATION_LIMIT,
+        "kInterrupt": Termination.INTERRUPTED,
+        "kHighsInterrupt": Termination.INTERRUPTED,
+        "kUnknown": Termination.SOLVER_ERROR,
+    }
+    return {getattr(ms, name): term for name, term in table.items() if hasattr(ms, name)}
+
+
+def termination_of(status: Any) -> Termination:
+    """The termination a ``HighsModelStatus`` means (solver error if unknown)."""
+    return termination_map().get(status, Termination.SOLVER_ERROR)
 
 
 @dataclass(frozen=True)
@@ -60,8 +89,8 @@ class MatrixModel:
     """min cost·x s.t. row_lower <= A x <= row_upper, col_lower <= x <= col_upper,
     x integral where ``integral``.
 
-    ``fleet_cut_row`` is the row ``F >= bound`` (its lower side is raised when
-    a better bound is proven).
+    ``fleet_cut_row`` is the row ``bound <= F <= cap`` (its sides move as bounds
+    are proven and fleets are tried).
     """
 
     cost: np.ndarray
@@ -94,47 +123,45 @@ class MatrixModel:
         return bool(ok and (frac.size == 0 or frac.max() <= tol))
 
 
-_scheduler_threads = 0  # HiGHS's default option value: "choose"
+def set_options(h: Any, options: Iterable[Option]) -> None:
+    """Set HiGHS options, refusing one that HiGHS does not take (the one funnel for options).
 
-
-def new_highs(threads: int | None = None, verbose: bool = False) -> highspy.Highs:
-    """A Highs instance, quiet unless ``verbose``, with ``threads`` set safely.
-
-    HiGHS prints a banner on stdout when the first instance of a process is
-    made, which would spoil ``--json``, so file descriptor 1 points at
-    /dev/null meanwhile.
+    Raises
+    ------
+    InputError
+        Naming the option, when HiGHS refuses its name or value.
     """
-    global _scheduler_threads
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        h = highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
-    h.setOptionValue("output_flag", bool(verbose))
-    h.setOptionValue("log_to_console", bool(verbose))
-    want = 0 if threads is None else int(threads)
-    if want != _scheduler_threads:
-        highspy.Highs.resetGlobalScheduler(True)
-        _scheduler_threads = want
-    h.setOptionValue("threads", want)
+    ok = _highspy().HighsStatus.kOk
+    for name, value in options:
+        if h.setOptionValue(str(name), value) != ok:
+            raise InputError("highs_options", f"{name}={value!r}", "HiGHS does not take this option or this value")
+
+
+def new_highs(options: Iterable[Option] = (), verbose: bool = False) -> Any:
+    """A quiet Highs instance with ``options`` set.
+
+    ``verbose`` sends HiGHS's own log to stderr (through its logging callback,
+    so that stdout stays clean for ``--json``).
+    """
+    h = _highspy().Highs()
+    set_options(h, [("output_flag", bool(verbose)), ("log_to_console", False)])
+    if verbose:
+        h.cbLogging.subscribe(lambda e: print(e.message, end="", file=sys.stderr, flush=True))
+    set_options(h, options)
     return h
 
 
-def load(model: MatrixModel, threads: int | None = None, verbose: bool = False) -> highspy.Highs:
+def load(model: MatrixModel, options: Iterable[Option] = (), verbose: bool = False) -> Any:
     """A Highs instance holding ``model``."""
-    h = new_highs(threads, verbose)
+    hs = _highspy()
+    h = new_highs(options, verbose)
     a = model.a.tocsc()
     h.passModel(
         model.columns,
         model.rows,
         int(a.nnz),
-        int(highspy.MatrixFormat.kColwise),
-        int(highspy.ObjSense.kMinimize),
+        int(hs.MatrixFormat.kColwise),
+        int(hs.ObjSense.kMinimize),
         0.0,
         np.ascontiguousarray(model.cost, dtype=float),
         np.ascontiguousarray(model.col_lower, dtype=float),
@@ -149,37 +176,123 @@ def load(model: MatrixModel, threads: int | None = None, verbose: bool = False) 
     return h
 
 
-def set_start(h: highspy.Highs, x: np.ndarray) -> None:
+def set_start(h: Any, x: np.ndarray) -> None:
     """Hand a complete MIP start to HiGHS."""
     n = len(x)
     h.setSolution(n, np.arange(n, dtype=np.int32), np.ascontiguousarray(x, dtype=float))
 
 
+def _time_limit(seconds: float) -> list[Option]:
+    return [("time_limit", max(1e-3, float(seconds)))] if math.isfinite(seconds) else [("time_limit", math.inf)]
+
+
+@dataclass
+class _Watch:
+    """What the callbacks of one run saw: the last incumbent and dual bound (valid
+    when HiGHS had to be abandoned), and whether the run is over for the caller."""
+
+    x: np.ndarray | None = None
+    objective: float | None = None
+    dual_bound: float | None = None
+    nodes: int = 0
+    abandoned: bool = False
+
+
+def run(h: Any, clock: Clock, watch: _Watch | None = None) -> bool:
+    """``h.run()`` in a thread of its own, stopped by Ctrl-C or an overrun deadline.
+
+    A ``KeyboardInterrupt`` that arrives while waiting marks ``clock``
+    interrupted (every later step of the run sees it as expired) and asks
+    HiGHS to stop through its interrupt callbacks; a deadline overrun by
+    ``OVERRUN_S`` does the same. HiGHS checks them often during its search
+    but not everywhere (not in the root LP of a MIP, nor in its sub-MIP
+    heuristics): if it has not stopped ``GRACE_S`` later, the run is
+    abandoned, returns False, and the HiGHS thread ends on its own at its
+    next check (its callbacks do nothing from then on). Further Ctrl-Cs while
+    HiGHS stops are absorbed.
+    """
+    watch = watch or _Watch()
+    stop = threading.Event()
+
+    def check(e: Any) -> None:
+        if stop.is_set():
+            e.interrupt()
+
+    callbacks = (h.cbSimplexInterrupt, h.cbIpmInterrupt, h.cbMipInterrupt)
+    for cb in callbacks:
+        cb.subscribe(check)
+    done = threading.Event()
+    worker = threading.Thread(target=_run_here, args=(h, done), name=HIGHS_THREAD, daemon=True)
+    worker.start()
+    asked = math.inf
+    # Wait on an event, not on Thread.join: a KeyboardInterrupt inside join(timeout) can mark a
+    # running thread as finished (CPython's bpo-45274 handling), and HiGHS would be read mid-run.
+    while not done.is_set():
+        try:
+            done.wait(0.1)
+        except KeyboardInterrupt:
+            clock.interrupt()
+        if not stop.is_set() and (clock.interrupted or (clock.left() <= 0 and clock.overrun() > OVERRUN_S)):
+            stop.set()
+            asked = time.perf_counter()
+        if time.perf_counter() - asked > GRACE_S and not done.is_set():
+            watch.abandoned = True  # the callbacks stay subscribed: they keep asking HiGHS to stop
+            return False
+    for cb in callbacks:
+        cb.unsubscribe(check)
+    return True
+
+
+HIGHS_THREAD = "uavmilp-highs"
+GRACE_S = 1.5  # after asking HiGHS to stop, how long to wait before abandoning its thread
+
+
+def running_highs_threads() -> int:
+    """HiGHS runs that were abandoned and have not ended yet (the CLI exits without waiting for them)."""
+    return sum(1 for t in threading.enumerate() if t.name == HIGHS_THREAD and t.is_alive())
+
+
+def _run_here(h: Any, done: threading.Event) -> None:
+    try:
+        h.run()
+    finally:
+        done.set()
+
+
 def lp_bound(
-    model: MatrixModel, time_limit_s: float, threads: int | None, progress: Progress, without_cut: bool = True
+    model: MatrixModel,
+    clock: Clock,
+    progress: Progress,
+    options: Iterable[Option] = (),
+    without_cut: bool = True,
 ) -> float | None:
     """The LP relaxation's optimum (by default without the fleet cut), or None
-    if it did not finish."""
-    h = load(model, threads)
+    if it did not finish within the clock."""
+    h = load(model, options)
     if without_cut and model.fleet_cut_row is not None:
         h.changeRowBounds(model.fleet_cut_row, -math.inf, math.inf)
-    h.setOptionValue("solve_relaxation", True)
     # The flow LP is highly degenerate: the dual simplex crawls where an interior point method with
     # crossover takes a second (benchmarks/exact_scale.py); crossover makes the optimum a vertex.
-    h.setOptionValue("solver", "ipm")
-    h.setOptionValue("run_crossover", "on")
-    if math.isfinite(time_limit_s):
-        h.setOptionValue("time_limit", max(1e-3, float(time_limit_s)))
-    _interrupt_on_heartbeat(h, progress, "LP")
-    h.run()
-    if h.getModelStatus() != _MS.kOptimal:
+    lp_options: list[Option] = [("solve_relaxation", True), ("solver", "ipm"), ("run_crossover", "on")]
+    set_options(h, [*lp_options, *_time_limit(clock.left()), *options])
+
+    def beat(e: Any) -> None:
+        progress.maybe("the LP is still running", every_s=Progress.heartbeat_s)
+
+    h.cbSimplexInterrupt.subscribe(beat)
+    h.cbIpmInterrupt.subscribe(beat)
+    if not run(h, clock) or h.getModelStatus() != _highspy().HighsModelStatus.kOptimal:
         return None
     return float(h.getInfo().objective_function_value)
 
 
 @dataclass(frozen=True)
 class MipRun:
-    """What a MIP search ended with."""
+    """What a MIP search ended with.
+
+    ``dual_bound`` is HiGHS's proven dual bound (never its objective: at a gap
+    tolerance HiGHS says "optimal" with an objective above the bound).
+    """
 
     termination: Termination
     highs_status: str
@@ -187,53 +300,74 @@ class MipRun:
     objective: float | None
     dual_bound: float | None
     nodes: int
+    seconds: float
 
 
 def solve_mip(
-    h: highspy.Highs, time_limit_s: float, gap: float | None, progress: Progress, objective: str = "fleet"
+    h: Any,
+    clock: Clock,
+    gap: float | None,
+    progress: Progress,
+    objective: str = "fleet",
+    options: Iterable[Option] = (),
 ) -> MipRun:
-    """Run the search in ``h`` with incumbent / bound progress lines (of ``objective``)."""
-    if math.isfinite(time_limit_s):
-        h.setOptionValue("time_limit", max(1e-3, float(time_limit_s)))
-    if gap is not None:
-        h.setOptionValue("mip_rel_gap", float(gap))
+    """Run the search in ``h`` within ``clock``, with incumbent / bound progress lines.
+
+    ``objective`` names what the lines report (the fleet, or the moves of a
+    fixed-fleet step, which is at least 0).
+    """
+    hs = _highspy()
+    extra: list[Option] = [] if gap is None else [("mip_rel_gap", float(gap))]
+    set_options(h, [*_time_limit(clock.left()), *extra, *options])
     last = [-math.inf]
+    floor = 0.0 if objective == "moves" else -math.inf
+    watch = _Watch()
+    columns = int(h.getNumCol())
 
     def report(e: Any) -> None:
+        if watch.abandoned:
+            return
         out = e.data_out
-        improving = e.callback_type == highspy.cb.HighsCallbackType.kCallbackMipImprovingSolution
+        improving = e.callback_type == hs.cb.HighsCallbackType.kCallbackMipImprovingSolution
+        if math.isfinite(out.mip_dual_bound):
+            watch.dual_bound = float(out.mip_dual_bound)
+        watch.nodes = int(out.mip_node_count)
+        if improving and len(out.mip_solution) == columns:
+            watch.x, watch.objective = np.array(out.mip_solution, dtype=float), float(out.objective_function_value)
         now = time.perf_counter()
         if improving or now - last[0] >= 2.0:
             last[0] = now
-            inc = "-" if not math.isfinite(out.mip_primal_bound) else f"{out.mip_primal_bound:g}"
-            bnd = "-" if not math.isfinite(out.mip_dual_bound) else f"{out.mip_dual_bound:.3f}"
-            progress.say(f"{objective}: incumbent {inc}  bound {bnd}  nodes {out.mip_node_count}")
+            inc = "none yet" if not math.isfinite(out.mip_primal_bound) else f"{out.mip_primal_bound:g}"
+            low = max(floor, out.mip_dual_bound) if math.isfinite(out.mip_dual_bound) else None
+            bnd = "-" if low is None else f"{low:.3f}"
+            progress.say(f"best {objective} {inc}, bound {bnd}, {out.mip_node_count} nodes")
 
     h.cbMipImprovingSolution.subscribe(report)
     h.cbMipInterrupt.subscribe(report)
-    h.run()
+    t0 = time.perf_counter()
+    if not run(h, clock, watch):  # HiGHS did not stop in time: what its callbacks last saw
+        term = Termination.INTERRUPTED if clock.interrupted else Termination.TIME_LIMIT
+        what = "abandoned after an interrupt" if clock.interrupted else "abandoned past the time limit"
+        seconds = time.perf_counter() - t0
+        return MipRun(term, what, watch.x, watch.objective, watch.dual_bound, watch.nodes, seconds)
+    h.cbMipImprovingSolution.unsubscribe(report)
+    h.cbMipInterrupt.unsubscribe(report)
+    return _mip_run(h, time.perf_counter() - t0)
+
+
+def _mip_run(h: Any, seconds: float) -> MipRun:
+    hs = _highspy()
     status = h.getModelStatus()
     info = h.getInfo()
-    has_x = info.primal_solution_status == highspy.SolutionStatus.kSolutionStatusFeasible
+    has_x = info.primal_solution_status == hs.SolutionStatus.kSolutionStatusFeasible
     x = np.asarray(h.getSolution().col_value, dtype=float) if has_x else None
-    dual = info.mip_dual_bound
-    return MipRun(
-        TERMINATION.get(status, Termination.SOLVER_ERROR),
-        h.modelStatusToString(status),
-        x,
-        float(info.objective_function_value) if has_x else None,
-        float(dual) if math.isfinite(dual) else None,
-        int(info.mip_node_count),
-    )
-
-
-def _interrupt_on_heartbeat(h: highspy.Highs, progress: Progress, what: str) -> None:
-    """Progress lines from inside a long simplex run."""
-
-    def beat(e: Any) -> None:
-        progress.maybe(f"{what} still running", every_s=Progress.heartbeat_s)
-
-    h.cbSimplexInterrupt.subscribe(beat)
+    dual = float(info.mip_dual_bound) if math.isfinite(info.mip_dual_bound) else None
+    objective = float(info.objective_function_value) if has_x else None
+    term = termination_of(status)
+    proven = ceil_bound(dual)
+    if term == Termination.OPTIMAL and objective is not None and (proven is None or proven < round(objective)):
+        term = Termination.GAP_LIMIT  # HiGHS stopped at its gap tolerance: optimal it is not
+    return MipRun(term, h.modelStatusToString(status), x, objective, dual, int(info.mip_node_count), seconds)
 
 
 def ceil_bound(value: float | None) -> int | None:

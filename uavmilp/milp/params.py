@@ -10,9 +10,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 from ..errors import InputError
+
+MAX_THREADS = 256
+"""Most HiGHS threads a run may ask for: beyond it each thread's memory alone would exhaust a large machine."""
 
 
 def _opt(flag: str, help: str, **extra: Any) -> dict[str, Any]:
@@ -35,7 +38,7 @@ class MilpParams:
         It applies where HiGHS minimises F: ``search="min-fleet"``, and the
         last stage of the descent (its fixed-fleet steps ask yes or no).
     threads
-        Threads HiGHS may use. None: HiGHS's choice.
+        Threads HiGHS may use, 1 to ``MAX_THREADS``. None: HiGHS's choice.
     formulation
         A name in ``uavmilp.milp.FORMULATIONS``: ``aggregated`` (the
         symmetry-free flow, default) or ``paper`` (the paper's x/y/z model).
@@ -64,6 +67,13 @@ class MilpParams:
         schedule (with as few moves as it finds); if it proves none exists,
         the bound rises by one, and so on up to the incumbent. ``min-fleet``:
         HiGHS minimises the fleet from the warm start.
+    highs_options
+        HiGHS options passed through to every HiGHS run, as (name, value)
+        pairs (``--highs-option NAME=VALUE``, repeatable), set after
+        uavmilp's own. An option HiGHS does not take is bad input. A run
+        with any tolerance option set proves nothing: its infeasibility
+        answers and bounds are not taken (the tolerances decide what a
+        model may cut off; docs/bounds.md).
     export
         Write the model that is solved to this file before the search
         (``.lp`` or ``.mps``, by Pyomo), for inspection or other solvers.
@@ -121,12 +131,12 @@ class MilpParams:
         default=4.0, metadata=_opt("--memory-limit", "largest estimated model memory to build, in GB (default: 4)")
     )
 
-    search: str = field(
+    search: Literal["descent", "min-fleet"] = field(
         default="descent",
         metadata=_opt(
             "--search",
-            "descent: is there a schedule with F = bound, bound + 1, ...? (default); min-fleet: HiGHS minimises F",
-            choices=("descent", "min-fleet"),
+            "descent: is there a schedule with at most bound, bound + 1, ... UAVs? (default); "
+            "min-fleet: HiGHS minimises the fleet",
         ),
     )
     export: str | None = field(
@@ -135,6 +145,15 @@ class MilpParams:
             "--export",
             "write the model to this .lp or .mps file before solving (builds it even when a heuristic meets the "
             "bound; two-sided: the relaxed model goes to STEM-relaxed.SUFFIX)",
+        ),
+    )
+
+    highs_options: tuple[tuple[str, bool | int | float | str], ...] = field(
+        default=(),
+        metadata=_opt(
+            "--highs-option",
+            "a HiGHS option for every HiGHS run, NAME=VALUE (repeatable; a tolerance option makes the run prove "
+            "nothing)",
         ),
     )
 
@@ -147,9 +166,10 @@ class MilpParams:
             if not 0 <= self.gap < 1:
                 raise InputError("gap", self.gap, "must be a fraction in [0, 1), e.g. 0.05 for 5 %")
         if self.threads is not None and (
-            isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1
+            isinstance(self.threads, bool) or not isinstance(self.threads, int) or not 1 <= self.threads <= MAX_THREADS
         ):
-            raise InputError("threads", self.threads, "must be an integer >= 1")
+            raise InputError("threads", self.threads, f"must be an integer from 1 to {MAX_THREADS}")
+        _check_highs_options(self.highs_options)
         if not isinstance(self.formulation, str):
             raise InputError("formulation", self.formulation, "must be the name of a formulation")
         if self.search not in ("descent", "min-fleet"):
@@ -167,6 +187,37 @@ class MilpParams:
 
 
 _FIELDS = {f.name: f for f in dataclasses.fields(MilpParams)}
+
+
+def _check_highs_options(options: Any) -> None:
+    if not isinstance(options, tuple):
+        raise InputError("highs_options", options, "must be a tuple of (name, value) pairs")
+    for pair in options:
+        ok = isinstance(pair, tuple) and len(pair) == 2 and isinstance(pair[0], str) and pair[0]
+        if not ok or not isinstance(pair[1], (bool, int, float, str)):
+            raise InputError("highs_options", pair, "each option must be a (name, value) pair")
+        if isinstance(pair[1], float) and not math.isfinite(pair[1]) and pair[0] != "time_limit":
+            raise InputError("highs_options", pair, "the value must be finite")
+
+
+def parse_highs_option(text: str) -> tuple[str, bool | int | float | str]:
+    """``NAME=VALUE`` (the CLI's ``--highs-option``) as a (name, value) pair:
+    ``true``/``false``, integers and numbers become what they say, the rest stays text."""
+    name, sep, raw = text.partition("=")
+    if not sep or not name.strip() or not raw.strip():
+        raise InputError("--highs-option", text, "must be NAME=VALUE, e.g. random_seed=7")
+    raw = raw.strip()
+    value: bool | int | float | str = raw
+    if raw.lower() in ("true", "false"):
+        value = raw.lower() == "true"
+    else:
+        for kind in (int, float):
+            try:
+                value = kind(raw)
+                break
+            except ValueError:
+                continue
+    return name.strip(), value
 
 
 def _number(name: str, value: Any) -> None:

@@ -4,15 +4,27 @@
 verified warm start and a proven lower bound, and returns a
 :class:`MilpOutcome`: plain numbers and a schedule (not yet verified: the
 solve layer verifies every schedule and builds the Result). Every step reads
-the run's clock, so the time limit covers the whole run, and reports progress.
-A time limit, a model too large or a solver failure is an outcome, never an
-exception.
+the run's clock, so the time limit covers the whole run and a Ctrl-C stops
+it, and reports progress. A time limit, an interrupt, a model too large or a
+solver failure is an outcome, never an exception.
+
+What counts as a proof (docs/bounds.md):
+
+* a bound is HiGHS's *dual* bound, or an LP value, rounded up, of a model
+  whose every schedule the verifier accepts is a solution (exact or relaxed);
+  never an objective reached at a gap tolerance;
+* a fixed-fleet step asks "is there a schedule with at most k UAVs?"; its
+  "infeasible" proves k + 1, and only from a run whose HiGHS tolerances are
+  HiGHS's own (a user's tolerance option makes the run give no proof);
+* a proof from the paper model is checked against the state network before
+  it is taken (``BuiltModel.cross_check``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,25 +39,12 @@ from ..result import BoundSource, MilpStats, Termination
 from ..schedule import Schedule
 from ..verify import verify
 from . import FORMULATIONS
-from .formulation import BuildSpec, BuiltModel, Formulation, ModelTooLarge, NoCoverArc
-from .highs import ceil_bound, lp_bound, set_start, solve_mip
+from .formulation import BuildSpec, BuiltModel, Formulation, Kind, ModelTooLarge, NoCoverArc
+from .highs import Option, ceil_bound, lp_bound, new_highs, set_options, set_start, solve_mip
 from .highs import load as load_highs
 from .params import MilpParams
 
 COMBINATORIAL = BoundSource.COMBINATORIAL
-
-
-@dataclass(frozen=True)
-class _Run:
-    """What every step of one run reads: the instance, the formulation, the
-    parameters, the verified warm start, the clock and the progress lines."""
-
-    instance: SlottedInstance
-    formulation: Formulation
-    params: MilpParams
-    warm: WarmStart | None
-    clock: Clock
-    progress: Progress
 
 
 @dataclass(frozen=True)
@@ -57,11 +56,31 @@ class WarmStart:
 
 
 @dataclass(frozen=True)
+class _Run:
+    """What every step of one run reads: the instance, the formulation, the
+    parameters, the HiGHS options, the verified warm start, the clock and the
+    progress lines."""
+
+    instance: SlottedInstance
+    formulation: Formulation
+    params: MilpParams
+    options: tuple[Option, ...]
+    warm: WarmStart | None
+    clock: Clock
+    progress: Progress
+
+    @property
+    def trusted(self) -> bool:
+        """HiGHS runs at its own tolerances: its infeasibility and bounds prove (docs/bounds.md)."""
+        return not any("tolerance" in name for name, _ in self.params.highs_options)
+
+
+@dataclass(frozen=True)
 class MilpOutcome:
     """What the exact solver found.
 
-    ``schedule`` is the model's decoded solution or the warm start (see
-    ``from_model``); ``bound`` a proven lower bound for the real instance;
+    ``schedule`` is the model's decoded solution (``from_model``) or the warm
+    start standing in; ``bound`` a proven lower bound for the real instance;
     ``infeasible`` a proof that no schedule exists within ``max_fleet``.
     """
 
@@ -72,7 +91,15 @@ class MilpOutcome:
     termination: Termination
     infeasible: str | None
     message: str
-    stats: MilpStats
+    stats: MilpStats | None
+
+
+def highs_options(params: MilpParams) -> tuple[Option, ...]:
+    """The HiGHS options of every run: the thread count, then the user's passthrough."""
+    # More threads than cores only cost memory (each HiGHS worker keeps its own search state).
+    cores = os.cpu_count() or 1
+    threads: tuple[Option, ...] = () if params.threads is None else (("threads", min(params.threads, cores)),)
+    return (*threads, *params.highs_options)
 
 
 def run_milp(
@@ -103,26 +130,32 @@ def run_milp(
         memory_bytes=params.memory_limit_gb * 1e9,
         symmetry=params.symmetry,
     )
-    run = _Run(instance, formulation, params, warm, clock, progress)
-    if params.resolution is not None:
-        return _two_sided(run, spec, params.resolution, stats)
-    built = _build(run, spec, stats)
-    if isinstance(built, MilpOutcome):
-        if built.termination == Termination.TOO_LARGE and params.auto_resolution and formulation.energy_grid:
-            return _coarsened(run, spec, stats, built)
-        return built
-    model, stats = built
-    return _solve_model(run, model, spec, stats)
+    run = _Run(instance, formulation, params, highs_options(params), warm, clock, progress)
+    try:
+        set_options(new_highs(), run.options)  # an unknown passthrough option is bad input, before any work
+        if params.resolution is not None:
+            return _two_sided(run, spec, params.resolution, stats)
+        built = _build(run, spec, stats)
+        if isinstance(built, MilpOutcome):
+            if built.termination == Termination.TOO_LARGE and params.auto_resolution and formulation.energy_grid:
+                return _coarsened(run, spec, stats, built)
+            return built
+        model, stats = built
+        return _solve_model(run, model, spec, stats)
+    except KeyboardInterrupt:  # in a Python phase (HiGHS runs are stopped by highs.run itself)
+        clock.interrupt()
+        return _keep_warm(warm, bound, COMBINATORIAL, Termination.INTERRUPTED, "interrupted", stats)
 
 
 def _coarsened(run: _Run, spec: BuildSpec, stats: MilpStats, too_large: MilpOutcome) -> MilpOutcome:
     """The exact network does not fit: a two-sided discretisation at an automatic step."""
     r = _auto_resolution(run.instance, run.params, run.clock)
-    reason = too_large.message.split("; the verified")[0]  # _keep_warm says again what stands
     if r is None:
         why = "; no energy step down to the least cover energy fits the memory limit and the time left either"
-        return _keep_warm(run.warm, too_large.bound, too_large.bound_source, too_large.termination, reason + why, stats)
-    run.progress.say(f"{reason}: solving at the energy resolution {r:.6g} instead")
+        return _keep_warm(
+            run.warm, too_large.bound, too_large.bound_source, too_large.termination, too_large.message + why, stats
+        )
+    run.progress.say(f"{too_large.message}: solving at the energy resolution {r:.6g} instead")
     return _two_sided(run, spec, r, dataclasses.replace(stats, resolution_auto=True))
 
 
@@ -145,9 +178,8 @@ def _keep_warm(
     message: str,
     stats: MilpStats,
 ) -> MilpOutcome:
-    """No model answer: the verified warm start (if any) stands with the proven bound."""
-    if warm is not None:
-        message += f"; the verified {warm.method} schedule stands"
+    """No model answer: the verified warm start (if any) stands with the proven bound
+    (the solve layer says so in the message)."""
     schedule = None if warm is None else warm.schedule
     return MilpOutcome(schedule, False, bound, source if bound is not None else None, termination, None, message, stats)
 
@@ -157,7 +189,7 @@ def _build(run: _Run, spec: BuildSpec, stats: MilpStats) -> tuple[BuiltModel, Mi
     t0 = time.perf_counter()
     warm = run.warm
     try:
-        with run.progress.phase("build", f"{spec.kind} model"):
+        with run.progress.phase("build", f"the {spec.kind} model"):
             model = run.formulation.build(run.instance, spec, run.progress, run.clock)
     except NoCoverArc as exc:
         if spec.kind == "exact":
@@ -168,8 +200,9 @@ def _build(run: _Run, spec: BuildSpec, stats: MilpStats) -> tuple[BuiltModel, Mi
     except ModelTooLarge as exc:
         return _keep_warm(warm, spec.fleet_bound, COMBINATORIAL, Termination.TOO_LARGE, str(exc), stats)
     except OutOfTime as exc:
+        term = Termination.INTERRUPTED if run.clock.interrupted else Termination.TIME_LIMIT
         why = f"{exc} while building the model"
-        return _keep_warm(warm, spec.fleet_bound, COMBINATORIAL, Termination.TIME_LIMIT, why, stats)
+        return _keep_warm(warm, spec.fleet_bound, COMBINATORIAL, term, why, stats)
     stats = dataclasses.replace(
         stats,
         build_s=round(time.perf_counter() - t0, 4),
@@ -182,13 +215,15 @@ def _build(run: _Run, spec: BuildSpec, stats: MilpStats) -> tuple[BuiltModel, Mi
     return model, stats
 
 
+def _gives_bounds(run: _Run, model: BuiltModel) -> bool:
+    return model.gives_bounds and run.trusted
+
+
 def _solve_built(run: _Run, model: BuiltModel, spec: BuildSpec, bound: int, stats: MilpStats) -> MilpOutcome:
     """Hand-off, LP bound, the shortcut when the warm start meets it, search."""
     params, warm, clock, progress = run.params, run.warm, run.clock, run.progress
     t0 = time.perf_counter()
-    h = load_highs(model.matrix, params.threads, params.verbose)
-    for name, value in model.highs_options:
-        h.setOptionValue(name, value)
+    h = load_highs(model.matrix, (*model.highs_options, *run.options), params.verbose)
     x0 = None if warm is None else model.start(warm.schedule)
     if x0 is not None:
         set_start(h, x0)
@@ -198,24 +233,45 @@ def _solve_built(run: _Run, model: BuiltModel, spec: BuildSpec, bound: int, stat
         warm_start_accepted=None if warm is None else x0 is not None,
     )
     source = BoundSource.COMBINATORIAL
-    if model.gives_bounds and not clock.expired():
+    if _gives_bounds(run, model) and not clock.expired():
         t1 = time.perf_counter()
-        with progress.phase("LP bound"):
-            lp = ceil_bound(lp_bound(model.matrix, clock.left(), params.threads, progress))
-        stats = dataclasses.replace(stats, lp_s=round(time.perf_counter() - t1, 4), lp_bound=lp)
+        relaxation = model.relaxation or model.matrix
+        name = model.relaxation_name or f"the {run.formulation.name} model"
+        with progress.phase("LP bound", f"solving the LP relaxation of {name}"):
+            lp = ceil_bound(lp_bound(relaxation, clock, progress, (*model.highs_options, *run.options)))
+        stats = dataclasses.replace(stats, lp_s=round(time.perf_counter() - t1, 4), lp_bound=lp, lp_model=name)
         if lp is not None and lp > bound:
             bound, source = lp, BoundSource.LP
             if model.matrix.fleet_cut_row is not None:
-                h.changeRowBounds(model.matrix.fleet_cut_row, float(lp), float("inf"))
+                h.changeRowBounds(model.matrix.fleet_cut_row, float(lp), _cap(spec))
                 if x0 is not None:  # changing the model drops the MIP start: hand it over again
                     set_start(h, x0)
-    if warm is not None and model.gives_bounds and bound >= warm.schedule.fleet and not params.force:
+    if warm is not None and _gives_bounds(run, model) and bound >= warm.schedule.fleet and not params.force:
         msg = f"the {warm.method} schedule meets the {source} bound: optimal without branching"
         return MilpOutcome(warm.schedule, False, bound, source, Termination.BOUND_MET, None, msg, stats)
     if clock.expired():
-        why = "the time limit is spent before the search"
-        return _keep_warm(warm, bound, source, Termination.TIME_LIMIT, why, stats)
+        why = "interrupted before the search" if clock.interrupted else "the time limit is spent before the search"
+        term = Termination.INTERRUPTED if clock.interrupted else Termination.TIME_LIMIT
+        return _keep_warm(warm, bound, source, term, why, stats)
     return _search(run, h, model, spec, bound, source, stats)
+
+
+def _cap(spec: BuildSpec) -> float:
+    return math.inf if spec.max_fleet is None else float(spec.max_fleet)
+
+
+def _decode(run: _Run, model: BuiltModel, x: np.ndarray, notes: list[str]) -> Schedule | None:
+    """The model's solution as a schedule, or None when HiGHS's feasibility tolerance let
+    it overdraw a battery by more than the verifier's ε (the only thing the verifier may
+    reject in a correct model's solution; any other violation is a bug the solve layer reports)."""
+    schedule = model.decode(x)
+    if not model.energy_in_rows:
+        return schedule
+    report = verify(run.instance, schedule)
+    if not report.ok and set(report.by_rule()) == {"energy"}:
+        notes.append("a solution of the model overdraws a battery within HiGHS's feasibility tolerance; dropped")
+        return None
+    return schedule
 
 
 def _search(
@@ -225,37 +281,34 @@ def _search(
     params, warm, clock, progress = run.params, run.warm, run.clock, run.progress
     if params.search == "descent" and model.search_cost is not None and model.matrix.fleet_cut_row is not None:
         return _descend(run, h, model, spec, bound, source, stats)
-    t0 = time.perf_counter()
-    with progress.phase("search"):
-        mip = solve_mip(h, clock.left(), params.gap, progress)
+    with progress.phase("search", "HiGHS minimises the fleet"):
+        mip = solve_mip(h, clock, params.gap, progress)
     stats = dataclasses.replace(
         stats,
         search="min-fleet",
-        search_s=round(time.perf_counter() - t0, 4),
+        search_s=round(mip.seconds, 4),
         dual_bound=mip.dual_bound,
         nodes=mip.nodes,
         highs_status=mip.highs_status,
     )
-    if not model.gives_bounds:  # a conservative model proves nothing about the instance
+    if not _gives_bounds(run, model):  # a conservative model (or loosened tolerances) proves nothing
         bound, source = spec.fleet_bound, BoundSource.COMBINATORIAL
-    else:
-        dual = ceil_bound(mip.dual_bound)
-        if mip.termination == Termination.OPTIMAL and mip.objective is not None:
-            dual = ceil_bound(mip.objective)
-        if dual is not None and dual >= bound:
-            bound, source = dual, BoundSource.MILP
+    elif (dual := ceil_bound(mip.dual_bound)) is not None and dual > bound and not model.cross_check:
+        bound, source = dual, BoundSource.MILP
     if mip.termination == Termination.INFEASIBLE:
-        if model.proves_infeasible:
+        if model.proves_infeasible and run.trusted and not model.cross_check:
             reason = f"HiGHS proved that no schedule has at most {spec.max_fleet} UAVs"
             if spec.max_fleet is None:
                 reason = "HiGHS proved the model infeasible"
             return MilpOutcome(None, False, None, None, Termination.INFEASIBLE, reason, reason, stats)
-        why = f"the model at resolution {spec.resolution} is infeasible; that proves nothing"
+        why = "the model is infeasible, which proves nothing about the instance here"
         return _keep_warm(warm, bound, source, Termination.UNSUPPORTED, why, stats)
-    if mip.x is None:
-        why = f"HiGHS ended with {mip.highs_status} and no solution"
+    notes: list[str] = []
+    schedule = None if mip.x is None else _decode(run, model, mip.x, notes)
+    stats = dataclasses.replace(stats, notes=stats.notes + tuple(notes))
+    if schedule is None:
+        why = f"HiGHS ended ({mip.highs_status}) without a schedule"
         return _keep_warm(warm, bound, source, mip.termination, why, stats)
-    schedule = model.decode(mip.x)
     if warm is not None and schedule.fleet > warm.schedule.fleet:  # HiGHS kept a worse incumbent than the start
         return _keep_warm(warm, bound, source, mip.termination, "HiGHS found no better schedule", stats)
     return MilpOutcome(schedule, True, bound, source, mip.termination, None, "", stats)
@@ -285,6 +338,10 @@ def _one_side(run: _Run, spec: BuildSpec, stats: MilpStats) -> MilpOutcome:
     return _solve_model(run, model, spec, stats)
 
 
+def _side(spec: BuildSpec, kind: Kind, r: float, **changes: Any) -> BuildSpec:
+    return dataclasses.replace(spec, kind=kind, resolution=r, **changes)
+
+
 def _two_sided(run: _Run, spec: BuildSpec, r: float, stats: MilpStats) -> MilpOutcome:
     """Relaxed model for the bound, conservative model for the schedule, at step ``r``.
 
@@ -295,25 +352,26 @@ def _two_sided(run: _Run, spec: BuildSpec, r: float, stats: MilpStats) -> MilpOu
     instance, params, warm, progress = run.instance, run.params, run.warm, run.progress
     stats = dataclasses.replace(stats, resolution=r)
     with progress.phase("relaxed model", f"energy step {r:.6g}"):
-        half = dataclasses.replace(run, clock=run.clock.sub(0.5))
-        low = _one_side(half, dataclasses.replace(spec, kind="relaxed", resolution=r), stats)
+        low = _one_side(dataclasses.replace(run, clock=run.clock.sub(0.5)), _side(spec, "relaxed", r), stats)
     if low.infeasible is not None:
         return low  # a relaxation without a schedule proves the instance has none
     bound = max(spec.fleet_bound, low.bound or spec.fleet_bound)
     best = warm.schedule if warm is not None else None
     if low.from_model and low.schedule is not None and verify(instance, low.schedule).ok:
         best = low.schedule if best is None or low.schedule.fleet < best.fleet else best  # it verifies: use it
-    stats = dataclasses.replace(low.stats, relaxed_bound=low.bound)
+    stats = dataclasses.replace(low.stats or stats, relaxed_bound=low.bound)
     proves = f"proves {bound}" if bound > spec.fleet_bound else f"proves nothing above the bound {spec.fleet_bound}"
     if best is not None and bound >= best.fleet and not params.force:
         why = f"the relaxed model at step {r:.6g} {proves}, which a verified schedule meets"
         from_model = warm is None or best is not warm.schedule
         return MilpOutcome(best, from_model, bound, BoundSource.RELAXED, Termination.BOUND_MET, None, why, stats)
+    if run.clock.expired():
+        return _keep_warm(warm, bound, low.bound_source, low.termination, f"the relaxed model {proves}", stats)
     with progress.phase("conservative model", f"energy step {r:.6g}"):
-        high = _one_side(run, dataclasses.replace(spec, kind="conservative", resolution=r, fleet_bound=bound), stats)
+        high = _one_side(run, _side(spec, "conservative", r, fleet_bound=bound), stats)
     own = high.schedule if high.from_model else None  # not the warm start standing in
     stats = dataclasses.replace(
-        high.stats, relaxed_bound=low.bound, conservative_uavs=None if own is None else own.fleet
+        high.stats or stats, relaxed_bound=low.bound, conservative_uavs=None if own is None else own.fleet
     )
     if high.schedule is not None and (best is None or high.schedule.fleet < best.fleet):
         best = high.schedule
@@ -325,11 +383,11 @@ def _two_sided(run: _Run, spec: BuildSpec, r: float, stats: MilpStats) -> MilpOu
     return MilpOutcome(best, True, bound, source, high.termination, None, why, stats)
 
 
-def _fix_fleet(h: Any, model: BuiltModel, k: int) -> None:
-    """Fleet exactly k (the cut row), and every capped column at most k."""
+def _fix_fleet(h: Any, model: BuiltModel, low: int, k: int) -> None:
+    """At most k UAVs (the cut row low <= F <= k), and every capped column at most k."""
     cut = model.matrix.fleet_cut_row
     assert cut is not None
-    h.changeRowBounds(cut, float(k), float(k))
+    h.changeRowBounds(cut, float(low), float(k))
     cols = model.capped_columns
     if cols is not None and len(cols):
         upper = np.minimum(model.matrix.col_upper[cols], float(k))
@@ -340,12 +398,13 @@ def _fix_fleet(h: Any, model: BuiltModel, k: int) -> None:
 # so the bound gets most of it; a better schedule one above is usually found in seconds.
 PROVE_SHARE = 0.8
 PROBE_SHARE = 0.15
+MAX_PROBES = 3  # probes far above the bound rarely pay: the minimising arm gets the time instead
 
 
 def _descend(
     run: _Run, h: Any, model: BuiltModel, spec: BuildSpec, bound: int, source: BoundSource, stats: MilpStats
 ) -> MilpOutcome:
-    """Feasibility descent (docs/bounds.md, "The search"): is there a schedule with F = k?
+    """Feasibility descent (docs/bounds.md, "The search"): is there a schedule with at most k UAVs?
 
     1. k = bound with most of the time left: a schedule is optimal; a proof that none
        exists raises the bound by one, and the step repeats.
@@ -362,7 +421,11 @@ def _descend(
     if not d.closed() and not run.clock.expired():
         d.minimise()
     stats = dataclasses.replace(
-        stats, search="descent", descent=tuple(d.steps), search_s=round(time.perf_counter() - t0, 4)
+        stats,
+        search="descent",
+        descent=tuple(d.steps),
+        search_s=round(time.perf_counter() - t0, 4),
+        notes=stats.notes + tuple(d.notes),
     )
     if d.last is not None:
         stats = dataclasses.replace(stats, nodes=d.last.nodes, highs_status=d.last.highs_status)
@@ -384,6 +447,7 @@ class _Descent:
         self.low = bound  # the least fleet the model has not ruled out (self.bound: for the real instance)
         self.found: Schedule | None = None
         self.steps: list[tuple[int, str]] = []
+        self.notes: list[str] = []
         self.last: Any = None
         self.infeasible_to: float | None = None  # fleets up to this one proven impossible
 
@@ -392,57 +456,84 @@ class _Descent:
 
     def _rule_out(self, below: int, source: BoundSource) -> None:
         """The model has no schedule with fewer than ``below`` UAVs."""
+        if not _gives_bounds(self.run, self.model):
+            return  # a conservative model (or loosened tolerances): nothing is ruled out for the instance
+        if self.model.cross_check is not None and below > self.bound:
+            below = self._checked(below)
         self.low = max(self.low, below)
         self.infeasible_to = max(below - 1, self.infeasible_to or below - 1)
-        if self.model.gives_bounds and below > self.bound:  # only a relaxation of the instance proves
+        if below > self.bound:
             self.bound, self.source = below, source
 
-    def at(self, k: int, seconds: float) -> None:
-        """Is there a schedule with exactly k UAVs (F <= k, since extra UAVs may idle)?"""
+    def _checked(self, below: int) -> int:
+        """The paper model says fewer than ``below`` UAVs cannot do: the state network must agree."""
+        check = self.model.cross_check
+        assert check is not None
+        k = below - 1
+        verdict, schedule = check(k, self.run.clock.sub(0.5))
+        self.steps.append((k, f"network check: {verdict}"))
+        if verdict == "agrees":
+            return below
+        if schedule is not None and (self.found is None or schedule.fleet < self.found.fleet):
+            self.found, self.upper = schedule, min(self.upper, schedule.fleet)
+        what = "finds a schedule with" if verdict == "disagrees" else "could not decide in time whether"
+        self.notes.append(
+            f"the paper model's proof that {k} UAVs are not enough is not taken: the state network {what} "
+            f"{k} UAVs{'' if verdict == 'disagrees' else ' suffice'}; the weaker bound {self.bound} stands"
+        )
+        return self.bound
+
+    def at(self, k: int, clock: Clock) -> None:
+        """Is there a schedule with at most k UAVs? (any one: moves as the objective)"""
         cost = self.model.search_cost
         assert cost is not None and self.model.matrix.fleet_cut_row is not None
         self.h.changeColsCost(len(cost), np.arange(len(cost), dtype=np.int32), cost)
-        self.h.setOptionValue("mip_max_improving_sols", 1)  # any schedule answers the question
-        _fix_fleet(self.h, self.model, k)
-        with self.run.progress.phase(f"fleet {k}", f"is there a schedule with {k} UAVs?"):
-            self.last = mip = solve_mip(self.h, seconds, None, self.run.progress, objective="moves")
-        self.steps.append((k, "found" if mip.x is not None else str(mip.termination)))
-        if mip.x is not None:
-            self.found, self.upper = self.model.decode(mip.x), k
-        elif mip.termination == Termination.INFEASIBLE:
+        _fix_fleet(self.h, self.model, self.low, k)
+        with self.run.progress.phase(f"at most {k} UAVs", f"is there a schedule with at most {k} UAVs?"):
+            self.last = mip = solve_mip(
+                self.h, clock, None, self.run.progress, "moves", options=[("mip_max_improving_sols", 1)]
+            )
+        schedule = None if mip.x is None else _decode(self.run, self.model, mip.x, self.notes)
+        self.steps.append((k, "found" if schedule is not None else str(mip.termination)))
+        if schedule is not None:
+            self.found, self.upper = schedule, min(k, schedule.fleet)
+        elif mip.termination == Termination.INFEASIBLE and self.run.trusted:
             self._rule_out(k + 1, BoundSource.DESCENT)
 
     def prove(self) -> None:
         while not self.closed() and not self.run.clock.expired():
             k = self.low
-            self.at(k, self.run.clock.left() * PROVE_SHARE)
+            self.at(k, self.run.clock.sub(PROVE_SHARE))
             if self.found is not None or self.low == k:  # found, or still open at k
                 return
 
     def probe(self) -> None:
         k = self.low + 1
-        while k < self.upper and not self.run.clock.expired():
-            self.at(k, self.run.clock.left() * PROBE_SHARE)
-            if self.found is not None and self.upper == k:
+        while k < min(self.upper, self.low + 1 + MAX_PROBES) and not self.run.clock.expired():
+            self.at(k, self.run.clock.sub(PROBE_SHARE))
+            if self.found is not None and self.upper <= k:
                 return
             k = max(k + 1, self.low)
 
     def minimise(self) -> None:
-        """min F in [bound, upper - 1], no fixed fleet: the proof arm."""
+        """min F in [low, upper - 1], no fixed fleet: the proof arm."""
         m, h = self.model.matrix, self.h
         h.changeColsCost(m.columns, np.arange(m.columns, dtype=np.int32), m.cost)
-        h.setOptionValue("mip_max_improving_sols", 2**31 - 1)
         cols = np.arange(m.columns, dtype=np.int32)
         h.changeColsBounds(m.columns, cols, m.col_lower, m.col_upper)
         assert m.fleet_cut_row is not None
         top = self.upper - 1
         h.changeRowBounds(m.fleet_cut_row, float(self.low), float(top))
-        with self.run.progress.phase("fleet", f"minimising between {self.low} and {top:g} UAVs"):
-            self.last = mip = solve_mip(h, self.run.clock.left(), self.run.params.gap, self.run.progress)
+        with self.run.progress.phase("fewest UAVs", f"minimising the fleet between {self.low} and {top:g} UAVs"):
+            every = [("mip_max_improving_sols", 2**31 - 1)]
+            self.last = mip = solve_mip(h, self.run.clock, self.run.params.gap, self.run.progress, options=every)
         self.steps.append((self.low, f"min-fleet {mip.termination}"))
-        if mip.x is not None:
-            self.found = self.model.decode(mip.x)
-            self.upper = min(self.upper, self.found.fleet)
+        schedule = None if mip.x is None else _decode(self.run, self.model, mip.x, self.notes)
+        if schedule is not None:
+            self.found = schedule
+            self.upper = min(self.upper, schedule.fleet)
+        if not self.run.trusted:
+            return
         if mip.termination == Termination.INFEASIBLE and math.isinf(top):
             self.infeasible_to = math.inf  # no schedule with any fleet
         elif mip.termination == Termination.INFEASIBLE:
@@ -453,20 +544,19 @@ class _Descent:
     def outcome(self, stats: MilpStats) -> MilpOutcome:
         run, spec = self.run, self.spec
         if self.found is not None:
-            term = (
-                Termination.OPTIMAL
-                if self.closed()
-                else (self.last.termination if self.last else Termination.TIME_LIMIT)
-            )
+            last = self.last.termination if self.last else Termination.TIME_LIMIT
+            term = Termination.OPTIMAL if self.closed() else last
             return MilpOutcome(self.found, True, self.bound, self.source, term, None, "", stats)
         cap = math.inf if spec.max_fleet is None else spec.max_fleet
-        if run.warm is None and (self.infeasible_to or 0) >= cap and self.model.proves_infeasible:
+        proven = (self.infeasible_to or 0) >= cap and self.model.proves_infeasible and self.model.cross_check is None
+        if run.warm is None and proven:
             why = "HiGHS proved the model infeasible" if math.isinf(cap) else f"no schedule has at most {cap} UAVs"
             return MilpOutcome(None, False, None, None, Termination.INFEASIBLE, why, why, stats)
         if self.closed():
             return _keep_warm(run.warm, self.bound, self.source, Termination.BOUND_MET,
                               "every smaller fleet is proven impossible", stats)  # fmt: skip
         term = self.last.termination if self.last is not None else Termination.TIME_LIMIT
-        return _keep_warm(
-            run.warm, self.bound, self.source, term, f"open at {self.bound} UAVs when the search stopped", stats
-        )
+        why = f"open at {self.bound} UAVs when the search stopped"
+        if run.warm is not None and run.warm.schedule.fleet <= self.bound:
+            why = "the search found no schedule of its own in the time"
+        return _keep_warm(run.warm, self.bound, self.source, term, why, stats)
