@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import threading
+import pickle
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from uavmilp import (
     InputError,
@@ -31,6 +33,7 @@ from uavmilp import (
     write_instance,
     write_schedule,
 )
+from uavmilp.errors import MISSING
 from uavmilp.schedule import UavState
 
 from .conftest import DATA
@@ -78,7 +81,7 @@ def _physical(**changes: Any) -> PhysicalInstance:
 
 
 def _schedule(**changes: Any) -> Schedule:
-    fields: dict[str, Any] = dict(kind=np.zeros((1, 7), np.int8), src=np.zeros((1, 7)), dst=np.zeros((1, 7)))
+    fields: dict[str, Any] = dict(kind=np.zeros((1, 7), np.int8), src=np.zeros((1, 7), int), dst=np.zeros((1, 7), int))
     return Schedule(**(fields | changes))
 
 
@@ -148,7 +151,11 @@ BAD_CALLS: list[tuple[str, Callable[[Path], Any], str]] = [
     ("dict-cover-str-entries", lambda tmp: instance_from_dict(_tiny(cover_energy=["1", "1"])), "cover_energy[1]"),
     ("dict-move-flat-list", lambda tmp: instance_from_dict(_tiny(move_energy=[1, 2, 3])), "move_energy"),
     ("dict-move-dict", lambda tmp: instance_from_dict(_tiny(move_energy={"0": 1})), "move_energy"),
-    ("dict-move-none-entry", lambda tmp: instance_from_dict(_tiny(move_energy=[[0, 1, 1]] * 2 + [[1, None, 0]])), "move_energy[2][1]"),
+    (
+        "dict-move-none-entry",
+        lambda tmp: instance_from_dict(_tiny(move_energy=[[0, 1, 1]] * 2 + [[1, None, 0]])),
+        "move_energy[2][1]",
+    ),
     ("dict-name-none", lambda tmp: instance_from_dict(_tiny(name=None)), "name"),
     ("dict-max-uavs-float", lambda tmp: instance_from_dict(_tiny(max_uavs=2.0)), "max_uavs"),
     ("dict-mode-list", lambda tmp: instance_from_dict(_tiny(mode=["horizon"])), "mode"),
@@ -159,9 +166,17 @@ BAD_CALLS: list[tuple[str, Callable[[Path], Any], str]] = [
     ("physical-none", lambda tmp: physical_from_dict(None), "instance"),
     ("physical-station-none", lambda tmp: physical_from_dict(PAPER | {"station_m": None}), "station_m"),
     ("physical-station-dict", lambda tmp: physical_from_dict(PAPER | {"station_m": {"x": 0}}), "station_m"),
-    ("physical-station-str-coordinate", lambda tmp: physical_from_dict(PAPER | {"station_m": [0, "0"]}), "station_m[1]"),
+    (
+        "physical-station-str-coordinate",
+        lambda tmp: physical_from_dict(PAPER | {"station_m": [0, "0"]}),
+        "station_m[1]",
+    ),
     ("physical-battery-str", lambda tmp: physical_from_dict(PAPER | {"battery_wh": "880"}), "battery_wh"),
-    ("physical-air-density-none", lambda tmp: physical_from_dict(PAPER | {"air_density_kg_m3": None}), "air_density_kg_m3"),
+    (
+        "physical-air-density-none",
+        lambda tmp: physical_from_dict(PAPER | {"air_density_kg_m3": None}),
+        "air_density_kg_m3",
+    ),
     ("physical-grid-list", lambda tmp: physical_from_dict(PAPER | {"grid": [4, 4]}), "grid"),
     ("physical-grid-rows-float", lambda tmp: physical_from_dict(_grid(rows=4.0)), "grid.rows"),
     ("physical-grid-width-none", lambda tmp: physical_from_dict(_grid(width_m=None)), "grid.width_m"),
@@ -200,8 +215,16 @@ BAD_CALLS: list[tuple[str, Callable[[Path], Any], str]] = [
     ("schedule-mode-none", lambda tmp: _schedule(mode=None), "mode"),
     ("schedule-initial-dicts", lambda tmp: _schedule(mode="periodic", initial=[STATE], successor=(0,)), "initial"),
     ("schedule-initial-int", lambda tmp: _schedule(mode="periodic", initial=5, successor=(0,)), "initial"),
-    ("schedule-successor-int", lambda tmp: _schedule(mode="periodic", initial=(UavState(0, 5.0),), successor=5), "successor"),
-    ("schedule-successor-float", lambda tmp: _schedule(mode="periodic", initial=(UavState(0, 5.0),), successor=(0.0,)), "successor"),
+    (
+        "schedule-successor-int",
+        lambda tmp: _schedule(mode="periodic", initial=(UavState(0, 5.0),), successor=5),
+        "successor",
+    ),
+    (
+        "schedule-successor-float",
+        lambda tmp: _schedule(mode="periodic", initial=(UavState(0, 5.0),), successor=(0.0,)),
+        "successor",
+    ),
     ("state-location-str", lambda tmp: UavState("0", 5.0), "location"),
     ("state-battery-none", lambda tmp: UavState(0, None), "battery"),
     ("state-charge-done-float", lambda tmp: UavState(0, 5.0, 1.0), "charge_done"),
@@ -209,15 +232,35 @@ BAD_CALLS: list[tuple[str, Callable[[Path], Any], str]] = [
     ("sdict-none", lambda tmp: schedule_from_dict(None), "schedule"),
     ("sdict-list", lambda tmp: schedule_from_dict([HORIZON_SCHEDULE]), "schedule"),
     ("sdict-actions-dict", lambda tmp: schedule_from_dict(HORIZON_SCHEDULE | {"actions": {"a": 1}}), "actions"),
-    ("sdict-action-none", lambda tmp: schedule_from_dict(HORIZON_SCHEDULE | {"actions": [["idle", None]]}), "actions[0][1]"),
-    ("sdict-action-list", lambda tmp: schedule_from_dict(HORIZON_SCHEDULE | {"actions": [[["idle"], "idle"]]}), "actions[0][0]"),
+    (
+        "sdict-action-none",
+        lambda tmp: schedule_from_dict(HORIZON_SCHEDULE | {"actions": [["idle", None]]}),
+        "actions[0][1]",
+    ),
+    (
+        "sdict-action-list",
+        lambda tmp: schedule_from_dict(HORIZON_SCHEDULE | {"actions": [[["idle"], "idle"]]}),
+        "actions[0][0]",
+    ),
     ("sdict-row-str", lambda tmp: schedule_from_dict(HORIZON_SCHEDULE | {"actions": [["idle"], "idle"]}), "actions"),
     ("sdict-instance-int", lambda tmp: schedule_from_dict(HORIZON_SCHEDULE | {"instance": 5}), "instance"),
     ("sdict-mode-none", lambda tmp: schedule_from_dict(HORIZON_SCHEDULE | {"mode": None}), "mode"),
     ("sdict-initial-dict", lambda tmp: schedule_from_dict(PERIODIC_SCHEDULE | {"initial": {"a": 1}}), "initial"),
-    ("sdict-location-str", lambda tmp: schedule_from_dict(PERIODIC_SCHEDULE | {"initial": [STATE | {"location": "0"}]}), "initial[0].location"),
-    ("sdict-battery-none", lambda tmp: schedule_from_dict(PERIODIC_SCHEDULE | {"initial": [STATE | {"battery": None}]}), "initial[0].battery"),
-    ("sdict-state-int-keys", lambda tmp: schedule_from_dict(PERIODIC_SCHEDULE | {"initial": [{1: 2, (1,): 3}]}), "initial[0]"),
+    (
+        "sdict-location-str",
+        lambda tmp: schedule_from_dict(PERIODIC_SCHEDULE | {"initial": [STATE | {"location": "0"}]}),
+        "initial[0].location",
+    ),
+    (
+        "sdict-battery-none",
+        lambda tmp: schedule_from_dict(PERIODIC_SCHEDULE | {"initial": [STATE | {"battery": None}]}),
+        "initial[0].battery",
+    ),
+    (
+        "sdict-state-int-keys",
+        lambda tmp: schedule_from_dict(PERIODIC_SCHEDULE | {"initial": [{1: 2, (1,): 3}]}),
+        "initial[0]",
+    ),
     ("sdict-successor-float", lambda tmp: schedule_from_dict(PERIODIC_SCHEDULE | {"successor": [0.0]}), "successor[0]"),
     ("sdict-successor-str", lambda tmp: schedule_from_dict(PERIODIC_SCHEDULE | {"successor": "0"}), "successor"),
     ("sdict-mixed-keys", lambda tmp: schedule_from_dict(HORIZON_SCHEDULE | {1: 2, (1,): 3}), "schedule"),
@@ -253,3 +296,143 @@ BAD_CALLS: list[tuple[str, Callable[[Path], Any], str]] = [
     ("limits-str", lambda tmp: Limits(max_cells="9"), "limits.max_cells"),
     ("limits-bool", lambda tmp: Limits(max_subareas=True), "limits.max_subareas"),
 ]
+
+
+def test_the_table_is_large_and_its_ids_unique():
+    ids = [row[0] for row in BAD_CALLS]
+    assert len(ids) >= 40 and len(set(ids)) == len(ids)
+
+
+@pytest.mark.parametrize(("call", "field"), [row[1:] for row in BAD_CALLS], ids=[row[0] for row in BAD_CALLS])
+def test_a_wrong_type_raises_input_error_naming_the_field(tmp_path, call, field):
+    try:
+        call(tmp_path)
+    except InputError as exc:
+        assert exc.field == field or exc.field.startswith(f"{field}["), str(exc)
+        assert str(exc).startswith(f"{exc.field}: ")
+    else:
+        pytest.fail("no InputError")
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+# Calls of the Python API with values no JSON file holds, which must keep working.
+GOOD_CALLS: list[tuple[str, Callable[[], Any]]] = [
+    ("numpy-integers", lambda: _slotted(subareas=np.int64(2), horizon=np.int32(6), charge_slots=np.uint8(1))),
+    ("numpy-float-battery", lambda: _slotted(battery=np.float32(5.0))),
+    ("tuple-energies", lambda: _slotted(cover_energy=(0, 1, 1), move_energy=((0, 1, 1),) * 3)),
+    ("int-arrays", lambda: _slotted(cover_energy=np.array([0, 1, 1]), move_energy=np.ones((3, 3), np.int64))),
+    ("schedule-lists", lambda: Schedule([[0] * 7], [[0] * 7], [[0] * 7])),
+    ("schedule-empty", lambda: Schedule(np.zeros((0, 7)), np.zeros((0, 7)), np.zeros((0, 7)))),
+    ("schedule-list-successor", lambda: _schedule(mode="periodic", initial=[UavState(0, 5.0)], successor=[0])),
+    ("state-numpy", lambda: UavState(np.int64(0), np.float64(5.0), np.int32(0))),
+]
+
+
+@pytest.mark.parametrize("call", [row[1] for row in GOOD_CALLS], ids=[row[0] for row in GOOD_CALLS])
+def test_python_values_beyond_json_are_accepted(call):
+    assert call() is not None
+
+
+def test_numpy_integers_are_stored_as_ints():
+    inst = _slotted(subareas=np.int64(2), horizon=np.int32(6))
+    assert type(inst.subareas) is int and type(inst.horizon) is int
+    assert _schedule(mode="periodic", initial=[UavState(0, 5.0)], successor=[np.int64(0)]).successor == (0,)
+
+
+def test_schedule_refuses_an_index_beyond_int32_instead_of_wrapping():
+    with pytest.raises(InputError) as err:
+        _schedule(src=np.full((1, 7), 2**40, dtype=np.int64))
+    assert err.value.field == "src[0][0]" and err.value.value == 2**40
+    assert "must be an integer in -2,147,483,648..2,147,483,647" in str(err.value)
+
+
+# -- a missing value prints no "(got ...)" -------------------------------------------
+
+
+def test_a_missing_value_prints_no_got():
+    assert str(InputError("battery", MISSING, "is required")) == "battery: is required"
+    assert str(InputError("battery", None, "must be a number")) == "battery: must be a number (got None)"
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (
+            lambda: instance_from_dict({k: v for k, v in TINY_INSTANCE_DATA.items() if k != "battery"}),
+            "battery: is required",
+        ),
+        (lambda: physical_from_dict({k: v for k, v in PAPER.items() if k != "slot_min"}), "slot_min: is required"),
+        (lambda: physical_from_dict({k: v for k, v in PAPER.items() if k != "grid"}), "grid: give exactly one of"),
+        (lambda: schedule_from_dict({"actions": []}), "format: is required"),
+        (lambda: schedule_from_dict({"format": "uavmilp-schedule/1"}), "actions: is required"),
+        (
+            lambda: schedule_from_dict(PERIODIC_SCHEDULE | {"initial": [{"battery": 5}]}),
+            "initial[0].location: is required",
+        ),
+        (
+            lambda: schedule_from_dict({k: v for k, v in PERIODIC_SCHEDULE.items() if k != "successor"}),
+            "successor: is required",
+        ),
+    ],
+)
+def test_a_missing_key_is_required_not_none(call, message):
+    with pytest.raises(InputError) as err:
+        call()
+    assert str(err.value).startswith(message)
+    assert err.value.value is MISSING and "(got" not in str(err.value)
+
+
+def test_input_error_survives_pickling():
+    # the sweep's worker processes send errors back pickled
+    for value in (MISSING, 5, "x"):
+        again = pickle.loads(pickle.dumps(InputError("battery", value, "must be > 0")))
+        assert (again.field, again.value, again.why, str(again)) == (
+            "battery",
+            value,
+            "must be > 0",
+            str(InputError("battery", value, "must be > 0")),
+        )
+
+
+# -- random JSON-like garbage: only InputError comes out -----------------------------
+
+_SCALARS = st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8)
+_JSON = st.recursive(
+    _SCALARS,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=6), inner, max_size=4),
+    max_leaves=12,
+)
+
+
+def _garbled(base: dict[str, Any]) -> st.SearchStrategy[Any]:
+    """A valid mapping with some values replaced by garbage, keys dropped or added; or plain garbage."""
+    keys = sorted(base)
+    replaced = st.dictionaries(st.sampled_from(keys), _JSON, max_size=4).map(lambda bad: base | bad)
+    dropped = st.sets(st.sampled_from(keys), max_size=3).map(
+        lambda gone: {k: v for k, v in base.items() if k not in gone}
+    )
+    extra = st.dictionaries(st.text(max_size=6), _JSON, max_size=2).map(lambda more: more | base)
+    return replaced | dropped | extra | _JSON
+
+
+@pytest.mark.parametrize(
+    ("parse", "base"),
+    [
+        (instance_from_dict, TINY_INSTANCE_DATA),
+        (physical_from_dict, PAPER),
+        (physical_from_dict, POINTS | {"radio": {"alpha": 9.61, "cell_radius_m": 50}}),
+        (schedule_from_dict, HORIZON_SCHEDULE),
+        (schedule_from_dict, PERIODIC_SCHEDULE),
+    ],
+    ids=["slotted", "physical-grid", "physical-points", "schedule", "schedule-periodic"],
+)
+def test_garbage_raises_only_input_error(parse, base):
+    @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(_garbled(base))
+    def check(data: Any) -> None:
+        try:
+            parse(data)
+        except InputError as exc:
+            assert exc.field and str(exc).startswith(exc.field)
+
+    check()

@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import InputError
 from .instance import SlottedInstance
-from .limits import Limits, SizeEstimate, check_shape, check_size
+from .limits import Limits, SizeEstimate, check_limits, check_shape, check_size
 from .physical import PhysicalInstance, slots_for, slotted_horizon, slotted_renames
 
 ENERGY_STEP_WH = 1e-6
@@ -57,8 +57,15 @@ def discretize(physical: PhysicalInstance, limits: Limits | None = None) -> Slot
     InputError
         When a move takes longer than a slot, a derived energy is out of range,
         or the instance exceeds ``limits``; fields are named as the physical
-        file names them.
+        file names them. Field ``physical`` when it is no `PhysicalInstance`
+        (a slotted instance needs no discretizing), ``limits`` when that is no
+        `Limits`.
     """
+    if not isinstance(physical, PhysicalInstance):
+        why = "is a slotted instance already" if isinstance(physical, SlottedInstance) else "must be a PhysicalInstance"
+        raise InputError("physical", physical, why)
+    if limits is not None:
+        check_limits(limits)
     renames = slotted_renames(physical)
     horizon = slotted_horizon(physical.duration_min, physical.slot_min, physical.mode)
     charge_slots = slots_for(physical.charge_min, physical.slot_min)
@@ -148,5 +155,15 @@ def as_slotted(instance: SlottedInstance | PhysicalInstance) -> SlottedInstance:
     -------
     SlottedInstance
         What the solvers and the verifier read.
+
+    Raises
+    ------
+    InputError
+        Field ``instance`` when it is neither; as `discretize` for a physical
+        instance that cannot be discretized.
     """
-    return discretize(instance) if isinstance(instance, PhysicalInstance) else instance
+    if isinstance(instance, PhysicalInstance):
+        return discretize(instance)
+    if not isinstance(instance, SlottedInstance):
+        raise InputError("instance", instance, "must be a SlottedInstance or a PhysicalInstance")
+    return instance

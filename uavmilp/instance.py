@@ -12,18 +12,23 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .errors import InputError
+from .errors import MISSING, InputError
 from .limits import (
     DEFAULT_LIMITS,
     ENERGY_MAX,
     ENERGY_MIN,
     ENERGY_REL_MIN,
+    MAX_COVER_SLOTS,
     Limits,
     check_int,
+    check_keys,
+    check_limits,
+    check_mode,
     check_real,
     check_shape,
     check_size,
     check_text,
+    is_real,
 )
 
 INSTANCE_FORMAT = "uavmilp-instance/1"
@@ -65,38 +70,32 @@ class SlottedInstance:
 
     def __post_init__(self) -> None:
         # Hard limits only (docs/limits.md); the policy size guard runs in the parsers.
-        n = self.subareas
-        _check_int("subareas", n, minimum=1)
-        _check_int("horizon", self.horizon, minimum=2)
-        _check_number("battery", self.battery)
-        if self.battery <= 0:
-            raise InputError("battery", self.battery, "must be > 0")
-        check_real("battery", self.battery, ENERGY_MIN, ENERGY_MAX)
-        _check_int("charge_slots", self.charge_slots, minimum=0)
-        if not isinstance(self.mode, str) or self.mode not in ("horizon", "periodic"):
-            raise InputError("mode", self.mode, 'must be "horizon" or "periodic"')
-        if self.max_uavs is not None:
-            _check_int("max_uavs", self.max_uavs, minimum=1)
-        cover = _float_array("cover_energy", self.cover_energy, "must be numbers").reshape(-1)
+        n = check_int("subareas", self.subareas, minimum=1)
+        ints = {
+            "subareas": n,
+            "horizon": check_int("horizon", self.horizon, minimum=2),
+            "charge_slots": check_int("charge_slots", self.charge_slots, minimum=0),
+            "max_uavs": None if self.max_uavs is None else check_int("max_uavs", self.max_uavs, minimum=1),
+        }
+        battery = _check_battery("battery", self.battery)
+        check_mode("mode", self.mode)
+        check_text("name", self.name)
+        cover = _float_array("cover_energy", self.cover_energy, 1, f"must be {n + 1} numbers (index 0 unused)")
         if cover.shape != (n + 1,):
             raise InputError("cover_energy", self.cover_energy, f"needs {n + 1} entries (index 0 unused)")
         cover[0] = 0.0
-        _check_array("cover_energy", cover, offset=0)
-        if (cover[1:] <= 0).any():
-            j = int(np.argmax(cover[1:] <= 0)) + 1
-            raise InputError(f"cover_energy[{j}]", float(cover[j]), "must be > 0")
-        _check_range("cover_energy", cover[1:], self.battery, offset=1)
-        move = _float_array("move_energy", self.move_energy, f"must be {n + 1}x{n + 1} numbers")
+        _check_array("cover_energy", cover[1:], offset=1, positive=True)
+        _check_range("cover_energy", cover[1:], battery, offset=1, positive=True)
+        move = _float_array("move_energy", self.move_energy, 2, f"must be {n + 1}x{n + 1} numbers")
         if move.shape != (n + 1, n + 1):
             raise InputError("move_energy", self.move_energy, f"must be {n + 1}x{n + 1}")
         np.fill_diagonal(move, 0.0)
         _check_array("move_energy", move)
-        _check_range("move_energy", move, self.battery)
+        _check_range("move_energy", move, battery)
         cover.setflags(write=False)
         move.setflags(write=False)
-        object.__setattr__(self, "cover_energy", cover)
-        object.__setattr__(self, "move_energy", move)
-        object.__setattr__(self, "battery", float(self.battery))
+        for key, value in {**ints, "cover_energy": cover, "move_energy": move, "battery": battery}.items():
+            object.__setattr__(self, key, value)  # numpy integers become ints, energies read-only arrays
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, SlottedInstance):
@@ -224,10 +223,11 @@ def uniform_instance(
     InputError
         Naming the first flawed field.
     """
-    n = subareas
-    _check_int("subareas", n, minimum=1)
-    _check_number("cover_energy", cover_energy)
-    _check_number("move_energy", move_energy)
+    n = check_int("subareas", subareas, minimum=1)
+    check_real("cover_energy", cover_energy, 0.0, ENERGY_MAX, exclusive_min=True)
+    check_real("move_energy", move_energy, 0.0, ENERGY_MAX)
+    if name is not None:
+        check_text("name", name)
     return SlottedInstance(
         subareas=n,
         horizon=horizon,
@@ -266,51 +266,31 @@ def instance_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> SlottedIns
         Naming the first flawed field and its value, or the field to change
         when the instance exceeds ``limits``.
     """
+    limits = check_limits(limits)
     if not isinstance(data, dict):
         raise InputError("instance", data, "must be a JSON object")
-    unknown = sorted(set(data) - set(_REQUIRED) - set(_OPTIONAL))
-    if unknown:
-        raise InputError(unknown[0], data[unknown[0]], "unknown key")
+    check_keys("instance", data, (*_REQUIRED, *_OPTIONAL))
     for key in _REQUIRED:
         if key not in data:
-            raise InputError(key, None, "required key is missing")
-    if data["format"] != INSTANCE_FORMAT:
+            raise InputError(key, MISSING, "is required")
+    if not isinstance(data["format"], str) or data["format"] != INSTANCE_FORMAT:
         raise InputError("format", data["format"], f'must be "{INSTANCE_FORMAT}"')
-    n = _check_int("subareas", data["subareas"], minimum=1)
-    horizon = _check_int("horizon", data["horizon"], minimum=2)
-    charge_slots = _check_int("charge_slots", data["charge_slots"], minimum=0)
-    mode = data.get("mode", "horizon")
-    if not isinstance(mode, str) or mode not in ("horizon", "periodic"):
-        raise InputError("mode", mode, 'must be "horizon" or "periodic"')
+    n = check_int("subareas", data["subareas"], minimum=1)
+    horizon = check_int("horizon", data["horizon"], minimum=2)
+    charge_slots = check_int("charge_slots", data["charge_slots"], minimum=0)
+    mode = check_mode("mode", data.get("mode", "horizon"))
     max_uavs = data.get("max_uavs")
     if max_uavs is not None:
-        _check_int("max_uavs", max_uavs, minimum=1)
-    battery = data["battery"]
-    _check_number("battery", battery)
+        check_int("max_uavs", max_uavs, minimum=1)
+    battery = _check_battery("battery", data["battery"])
     name = check_text("name", data.get("name", "unnamed"))
     check_shape(n, horizon, charge_slots, mode, limits)  # before anything of size N^2 or T exists
-    cover = data["cover_energy"]
-    if isinstance(cover, list):
-        if len(cover) != n:
-            raise InputError("cover_energy", cover, f"a list needs {n} entries, one per subarea")
-        cover_a = np.concatenate(([0.0], _numbers("cover_energy", cover, start=1)))
-    else:
-        _check_number("cover_energy", cover)
-        cover_a = np.full(n + 1, float(cover))
-    move = data["move_energy"]
-    if isinstance(move, list):
-        if len(move) != n + 1 or not all(isinstance(r, list) and len(r) == n + 1 for r in move):
-            raise InputError("move_energy", move, f"a matrix must be {n + 1}x{n + 1} (station and {n} subareas)")
-        move_a = np.array([_numbers(f"move_energy[{i}]", row) for i, row in enumerate(move)])
-    else:
-        _check_number("move_energy", move)
-        move_a = np.full((n + 1, n + 1), float(move))
     inst = SlottedInstance(
         subareas=n,
         horizon=horizon,
-        battery=float(battery),
-        cover_energy=cover_a,
-        move_energy=move_a,
+        battery=battery,
+        cover_energy=_cover_from_json(data["cover_energy"], n),
+        move_energy=_move_from_json(data["move_energy"], n),
         charge_slots=charge_slots,
         mode=mode,  # type: ignore[arg-type]
         max_uavs=max_uavs,
@@ -320,16 +300,50 @@ def instance_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> SlottedIns
     return inst
 
 
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    return check_int(name, value, minimum)
+def _cover_from_json(cover: Any, n: int) -> np.ndarray:
+    """The file's ``cover_energy`` (one number, or a list of N) as the N+1 array (index 0 unused)."""
+    if isinstance(cover, list):
+        if len(cover) != n:
+            raise InputError("cover_energy", cover, f"a list needs {n} entries, one per subarea")
+        return np.concatenate(([0.0], _numbers("cover_energy", cover, start=1, positive=True)))
+    return np.full(n + 1, check_real("cover_energy", cover, 0.0, ENERGY_MAX, exclusive_min=True))
 
 
-def _check_number(name: str, value: Any) -> None:
-    """A finite number >= 0 and <= ENERGY_MAX (its lower range is checked on the array)."""
-    check_real(name, value, 0.0, ENERGY_MAX)
+def _move_from_json(move: Any, n: int) -> np.ndarray:
+    """The file's ``move_energy`` (one number, or the (N+1)x(N+1) matrix) as the matrix."""
+    if isinstance(move, list):
+        if len(move) != n + 1 or not all(isinstance(r, list) and len(r) == n + 1 for r in move):
+            raise InputError("move_energy", move, f"a matrix must be {n + 1}x{n + 1} (station and {n} subareas)")
+        return np.array([_numbers(f"move_energy[{i}]", row) for i, row in enumerate(move)])
+    return np.full((n + 1, n + 1), check_real("move_energy", move, 0.0, ENERGY_MAX))
 
 
-def _numbers(name: str, values: list[Any], start: int = 0) -> np.ndarray:
+def _check_battery(field: str, value: Any) -> float:
+    """A battery: a finite number > 0, within [ENERGY_MIN, ENERGY_MAX] (docs/limits.md).
+
+    Parameters
+    ----------
+    field
+        Name of the field, for the error.
+    value
+        The value.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    InputError
+        Naming ``field``, with the rule the value breaks.
+    """
+    if is_real(value) and value <= 0:  # say the rule (> 0), not the float range's end (>= 1e-300)
+        raise InputError(field, value, "must be > 0")
+    return check_real(field, value, ENERGY_MIN, ENERGY_MAX)
+
+
+def _numbers(name: str, values: list[Any], start: int = 0, positive: bool = False) -> np.ndarray:
     """A JSON list of numbers as a float array; names the first entry that is no number.
 
     The common entries (a float, a small int) take the fast path; anything
@@ -339,42 +353,65 @@ def _numbers(name: str, values: list[Any], start: int = 0) -> np.ndarray:
         t = type(v)
         if t is float or (t is int and -ENERGY_MAX <= v <= ENERGY_MAX):
             continue
-        _check_number(f"{name}[{k + start}]", v)
+        check_real(f"{name}[{k + start}]", v, 0.0, ENERGY_MAX, exclusive_min=positive)
     return np.array(values, dtype=float)
 
 
-def _float_array(name: str, values: Any, why: str) -> np.ndarray:
+def _float_array(name: str, values: Any, ndim: int, why: str) -> np.ndarray:
+    """``values`` as a new float array of ``ndim`` dimensions; only integer and
+    float data are numbers (not strings, bools, objects or complex numbers)."""
     try:
-        return np.array(values, dtype=float)
-    except (TypeError, ValueError, OverflowError):
+        array = np.asarray(values)
+    except (TypeError, ValueError, OverflowError):  # ragged nested lists
         raise InputError(name, values, why) from None
+    if array.dtype.kind not in "iuf" or array.ndim != ndim:
+        raise InputError(name, values, why)
+    return array.astype(float)  # a copy: the caller zeroes unused entries
 
 
-def _check_array(name: str, values: np.ndarray, offset: int = 0) -> None:
-    """Vectorised finite / non-negative check naming the first bad entry."""
-    bad = ~np.isfinite(values) | (values < 0)
+def _check_array(name: str, values: np.ndarray, offset: int = 0, positive: bool = False) -> None:
+    """Vectorised finite / non-negative (``positive``: > 0) check naming the first bad entry."""
+    bad = ~np.isfinite(values) | ((values <= 0) if positive else (values < 0))
     if bad.any():
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        where = "".join(f"[{i + offset}]" for i in idx)
+        where = "".join(f"[{i + offset if k == 0 else i}]" for k, i in enumerate(idx))
         v = float(values[idx])
-        raise InputError(f"{name}{where}", v, "must be finite" if not np.isfinite(v) else "must be >= 0")
+        raise InputError(f"{name}{where}", v, "must be finite" if not np.isfinite(v) else _SIGN[positive])
 
 
-def _check_range(name: str, values: np.ndarray, battery: float, offset: int = 0) -> None:
-    """Energies are 0 or within [ENERGY_REL_MIN * E, ENERGY_MAX] (docs/limits.md): below, a full
-    battery would not change in float64, and slot counts such as floor(E / c_j) would pass
-    1e15 and stop being exact integers."""
+_SIGN = {True: "must be > 0", False: "must be >= 0"}
+
+BOUNDARY_SLACK = 2.0**-50
+"""Relative slack at the lower end of the energy range (docs/limits.md): a value
+that equals ENERGY_REL_MIN·E up to the rounding of the decimal numbers written
+(E, the energy and their product each round by at most 2**-53) is on the
+boundary, which is inclusive."""
+
+
+def _check_range(name: str, values: np.ndarray, battery: float, offset: int = 0, positive: bool = False) -> None:
+    """Energies are 0 (moves only) or within [ENERGY_REL_MIN * E, ENERGY_MAX], both ends
+    inclusive (docs/limits.md): below, a full battery would not change in float64, and
+    slot counts such as floor(E / c_j) would pass MAX_COVER_SLOTS and stop being exact integers."""
     low = ENERGY_REL_MIN * battery
-    bad = (values > ENERGY_MAX) | ((values > 0) & (values < low))
-    if bad.any():
-        idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        where = "".join(f"[{i + offset}]" for i in idx)
-        raise InputError(
-            f"{name}{where}",
-            float(values[idx]),
-            f"must be 0 or between {low:g} (1e-15 of the battery: one charge may last at most 1e15 slots) "
-            f"and {ENERGY_MAX:g}",
-        )
+    bad = (values > ENERGY_MAX) | ((values > 0) & (values < low * (1 - BOUNDARY_SLACK)))
+    if not bad.any():
+        return
+    idx = tuple(int(i) for i in np.argwhere(bad)[0])
+    where = "".join(f"[{i + offset if k == 0 else i}]" for k, i in enumerate(idx))
+    v = float(values[idx])
+    if v > ENERGY_MAX:
+        raise InputError(f"{name}{where}", v, f"must be <= {ENERGY_MAX:g}")
+    ratio = battery / v
+    shown = f"{ratio:.4g}" if ratio > MAX_COVER_SLOTS * 1.001 else f"{ratio:.17g}"  # never "= 1e15" when above it
+    ratio_text = f"battery / {name}{where} = {shown}"
+    why = (
+        f"must be at least 1e-15 of the battery, {low:.6g}: one charge may cover at most "
+        f"{MAX_COVER_SLOTS:.0e} slots ({ratio_text})"
+        if positive
+        else f"must be 0 or at least 1e-15 of the battery, {low:.6g}: a smaller energy does not change a full battery "
+        f"in float64 ({ratio_text})"
+    )
+    raise InputError(f"{name}{where}", v, why)
 
 
 def _num(v: Any) -> Any:

@@ -21,7 +21,7 @@ from typing import Any
 from .discretize import check_physical_size
 from .errors import InputError
 from .instance import INSTANCE_FORMAT, SlottedInstance, instance_from_dict
-from .limits import DEFAULT_LIMITS, Limits
+from .limits import DEFAULT_LIMITS, Limits, check_limits
 from .physical import PHYSICAL_FORMAT, PhysicalInstance, physical_from_dict
 from .schedule import Schedule, schedule_from_dict
 
@@ -83,8 +83,86 @@ def parse_json(text: str, what: str) -> Any:
             gc.enable()
 
 
+def check_path(path: Any, what: str) -> Path:
+    """``path`` as a Path, when it is a file path (a str or an os.PathLike of str).
+
+    Parameters
+    ----------
+    path
+        The path.
+    what
+        What the file is ("instance file", "--schedule-out"), for the error.
+
+    Returns
+    -------
+    Path
+        ``path`` as a Path.
+
+    Raises
+    ------
+    InputError
+        Naming ``what`` when ``path`` is anything else: None, a list, or an
+        int (which open() would take as a file descriptor, say 0 for stdin).
+    """
+    if isinstance(path, os.PathLike):
+        path = os.fspath(path)
+    if not isinstance(path, str) or not path:
+        raise InputError(what, path, "must be a file path (a non-empty str or os.PathLike)")
+    return Path(path)
+
+
+def check_regular_file(path: Any, what: str) -> Path:
+    """Check, without opening it, that ``path`` is a regular file (or a link to one).
+
+    Opening a FIFO blocks until something writes to it, and reading a device
+    or a directory never yields a file: so anything but a regular file is
+    refused before it is opened.
+
+    Parameters
+    ----------
+    path
+        The file.
+    what
+        What the file is ("instance file", "sweep config"), for the error.
+
+    Returns
+    -------
+    Path
+        ``path`` as a Path.
+
+    Raises
+    ------
+    InputError
+        Naming ``what`` and the path: "cannot be read" when it does not exist
+        or cannot be stat'ed, "is not a regular file" for a FIFO, a socket, a
+        device or a directory.
+    """
+    target = check_path(path, what)
+    try:
+        mode = os.stat(target).st_mode
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise InputError(what, str(path), f"cannot be read ({why})") from None
+    if not stat.S_ISREG(mode):
+        raise InputError(what, str(path), f"is not a regular file (it is {_file_kind(mode)}); nothing was read")
+    return target
+
+
+def _file_kind(mode: int) -> str:
+    for test, name in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+    ):
+        if test(mode):
+            return name
+    return "not a file"
+
+
 def read_bytes(path: str | os.PathLike[str], what: str, limits: Limits = DEFAULT_LIMITS) -> bytes:
-    """The bytes of a file, read up to ``limits.max_file_bytes`` (never more).
+    """The bytes of a regular file, read up to ``limits.max_file_bytes`` (never more).
 
     Parameters
     ----------
@@ -103,11 +181,18 @@ def read_bytes(path: str | os.PathLike[str], what: str, limits: Limits = DEFAULT
     Raises
     ------
     InputError
-        When the file cannot be read or is larger than the limit.
+        When the file cannot be read, is not a regular file
+        (`check_regular_file`), or is larger than the limit; field ``limits``
+        when ``limits`` is no `Limits`.
     """
-    cap = limits.max_file_bytes
+    cap = check_limits(limits).max_file_bytes
+    target = check_regular_file(path, what)
     try:
-        with open(path, "rb") as fh:
+        # O_NONBLOCK: should a FIFO replace the file between the check and here, opening it does not block
+        fd = os.open(target, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+                raise InputError(what, str(path), "is not a regular file; nothing was read")
             data = fh.read(cap + 1)
     except OSError as exc:
         raise InputError(what, str(path), f"cannot be read ({exc.strerror or exc})") from None
@@ -200,14 +285,17 @@ def parse_instance(text: str, limits: Limits = DEFAULT_LIMITS) -> SlottedInstanc
         Naming the flawed field, or the field to change when the instance
         exceeds ``limits``.
     """
+    if not isinstance(text, str):
+        raise InputError("instance", text, "must be JSON text (a str); read_instance reads a file")
+    limits = check_limits(limits)
     data = parse_json(text, "instance")
     fmt = data.get("format") if isinstance(data, dict) else None
     if fmt == PHYSICAL_FORMAT:
         physical = physical_from_dict(data, limits)
         check_physical_size(physical, limits)
         return physical
-    if fmt == INSTANCE_FORMAT or not isinstance(data, dict):
-        return instance_from_dict(data, limits)
+    if fmt == INSTANCE_FORMAT or not isinstance(data, dict) or "format" not in data:
+        return instance_from_dict(data, limits)  # which names the flaw (a missing format: "is required")
     raise InputError("format", fmt, f'must be "{INSTANCE_FORMAT}" or "{PHYSICAL_FORMAT}"')
 
 
@@ -295,9 +383,7 @@ def check_writable(path: str | os.PathLike[str], what: str = "output file") -> P
     InputError
         Naming ``what`` and the path, saying why it cannot be written.
     """
-    if not str(path):
-        raise InputError(what, str(path), "must be a file path")
-    target = Path(path)
+    target = check_path(path, what)
     parent = target.parent
 
     def fail(why: str) -> InputError:
@@ -340,8 +426,9 @@ def write_atomic(path: str | os.PathLike[str], text: str | bytes, what: str = "o
         Naming ``what`` and ``path`` (never the temporary file) when it cannot
         be written.
     """
-    target = Path(path)
-    check_writable(target, what)
+    target = check_writable(path, what)
+    if not isinstance(text, (str, bytes)):
+        raise InputError("text", text, "must be a str or bytes")
     try:
         old_mode = stat.S_IMODE(target.stat().st_mode) if target.is_file() else None
     except OSError:
@@ -380,10 +467,30 @@ def _create_temp(target: Path) -> tuple[int, Path]:
 
 
 def write_instance(path: str | os.PathLike[str], instance: SlottedInstance, what: str = "output file") -> None:
-    """Write a slotted instance file atomically (see `write_atomic`)."""
+    """Write a slotted instance file atomically (see `write_atomic`).
+
+    Raises
+    ------
+    InputError
+        Field ``instance`` when it is no `SlottedInstance` (a physical instance
+        is written as its own file: discretize it to write the slotted one);
+        ``what`` when the file cannot be written.
+    """
+    if not isinstance(instance, SlottedInstance):
+        why = "is physical: write discretize(instance)" if isinstance(instance, PhysicalInstance) else ""
+        raise InputError("instance", instance, why or "must be a SlottedInstance")
     write_atomic(path, dumps(instance.to_dict()), what)
 
 
 def write_schedule(path: str | os.PathLike[str], schedule: Schedule, what: str = "output file") -> None:
-    """Write a schedule file atomically (see `write_atomic`)."""
+    """Write a schedule file atomically (see `write_atomic`).
+
+    Raises
+    ------
+    InputError
+        Field ``schedule`` when it is no `Schedule`; ``what`` when the file
+        cannot be written.
+    """
+    if not isinstance(schedule, Schedule):
+        raise InputError("schedule", schedule, "must be a Schedule (schedule_from_dict reads a mapping)")
     write_atomic(path, dumps(schedule.to_dict()), what)

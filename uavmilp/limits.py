@@ -17,11 +17,14 @@ the estimate and the limit.
 
 from __future__ import annotations
 
+import json
 import math
 import unicodedata
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from .errors import InputError
 
@@ -145,6 +148,8 @@ class SizeEstimate:
 def check_int(field: str, value: Any, minimum: int, maximum: int = MAX_INDEX) -> int:
     """An integer (not a bool, not a float such as ``5.0``) in ``[minimum, maximum]``.
 
+    A numpy integer is an integer too (Python callers index with them).
+
     Parameters
     ----------
     field
@@ -164,7 +169,7 @@ def check_int(field: str, value: Any, minimum: int, maximum: int = MAX_INDEX) ->
     InputError
         Naming ``field`` and ``value`` when it is not such an integer.
     """
-    if isinstance(value, bool) or not isinstance(value, int):
+    if not is_integer(value):
         raise InputError(field, value, "must be an integer")
     if value < minimum:
         raise InputError(field, value, f"must be >= {minimum}")
@@ -200,15 +205,84 @@ def check_real(field: str, value: Any, minimum: float, maximum: float, *, exclus
     InputError
         Naming ``field`` and ``value`` when it is not such a number.
     """
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_real(value):
         raise InputError(field, value, "must be a number")
-    if isinstance(value, float) and not math.isfinite(value):
+    if isinstance(value, (float, np.floating)) and not math.isfinite(value):
         raise InputError(field, value, "must be finite")
     if value < minimum or (exclusive_min and value == minimum):
         raise InputError(field, value, f"must be {'>' if exclusive_min else '>='} {minimum:g}")
     if value > maximum:
         raise InputError(field, value, f"must be <= {maximum:g}")
     return float(value)
+
+
+def is_integer(value: Any) -> bool:
+    """An int or a numpy integer, not a bool."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def is_real(value: Any) -> bool:
+    """An int, a float or a numpy integer or float, not a bool."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
+def check_keys(field: str, data: Mapping[Any, Any], allowed: Any, prefix: str = "") -> None:
+    """Refuse a key that is not a string, or not one of ``allowed``.
+
+    Parameters
+    ----------
+    field
+        Name of the mapping, for a key that is not a string.
+    data
+        The mapping.
+    allowed
+        The known keys (any container of str).
+    prefix
+        Put before an unknown key in the error's field (``"radio."``).
+
+    Raises
+    ------
+    InputError
+        Naming the first odd key: ``field`` for a key that is not a string
+        (only Python callers can make one), else ``prefix + key``.
+    """
+    odd = [k for k in data if not isinstance(k, str)]
+    if odd:
+        raise InputError(field, odd[0], "has a key that is not a string")
+    unknown = sorted(k for k in data if k not in allowed)
+    if unknown:
+        key = unknown[0]
+        shown = key if key.isprintable() and key else json.dumps(key)  # "" or control characters: quoted, escaped
+        raise InputError(prefix + shown, data[key], "is not a known key (docs/formats.md lists the keys)")
+
+
+MODES = ("horizon", "periodic")
+
+
+def check_mode(field: str, value: Any) -> str:
+    """``"horizon"`` or ``"periodic"``.
+
+    Raises
+    ------
+    InputError
+        Naming ``field`` when ``value`` is anything else.
+    """
+    if not isinstance(value, str) or value not in MODES:
+        raise InputError(field, value, 'must be "horizon" or "periodic"')
+    return value
+
+
+def check_limits(limits: Any) -> Limits:
+    """``limits`` itself, when it is a `Limits`.
+
+    Raises
+    ------
+    InputError
+        Naming ``limits`` when it is anything else (a dict, None ...).
+    """
+    if not isinstance(limits, Limits):
+        raise InputError("limits", limits, "must be a uavmilp.Limits (for example Limits(max_slots=10**6))")
+    return limits
 
 
 def check_text(field: str, value: Any, max_length: int = NAME_MAX) -> str:
@@ -441,10 +515,15 @@ __all__ = [
     "Limits",
     "SizeEstimate",
     "check_int",
+    "check_keys",
+    "check_limits",
+    "check_mode",
     "check_real",
     "check_shape",
     "check_size",
     "check_text",
     "estimate_size",
+    "is_integer",
+    "is_real",
     "run_slots",
 ]

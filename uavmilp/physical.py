@@ -14,8 +14,19 @@ from typing import Any
 import numpy as np
 
 from . import power
-from .errors import InputError
-from .limits import DEFAULT_LIMITS, MAX_INDEX, Limits, check_int, check_real, check_shape, check_text
+from .errors import MISSING, InputError
+from .limits import (
+    DEFAULT_LIMITS,
+    MAX_INDEX,
+    Limits,
+    check_int,
+    check_keys,
+    check_limits,
+    check_mode,
+    check_real,
+    check_shape,
+    check_text,
+)
 
 PHYSICAL_FORMAT = "uavmilp-physical/1"
 
@@ -64,7 +75,7 @@ class Radio:
 
     def __post_init__(self) -> None:
         for key, (lo, hi) in RADIO_RANGES.items():
-            check_real(f"radio.{key}", getattr(self, key), lo, hi)
+            object.__setattr__(self, key, check_real(f"radio.{key}", getattr(self, key), lo, hi))
 
 
 @dataclass(frozen=True)
@@ -94,17 +105,20 @@ class PhysicalInstance:
     mode: str = "horizon"
 
     def __post_init__(self) -> None:
-        if not self.centres_m:
-            raise InputError("subareas", self.centres_m, "needs at least one subarea")
-        for key, (lo, hi) in RANGES.items():
-            check_real(key, getattr(self, key), lo, hi)
-        _check_point("station_m", self.station_m)
+        # Fields are named as the file names them (docs/formats.md): centres_m is "subareas_m".
+        check_text("name", self.name)
+        if not isinstance(self.centres_m, (tuple, list)) or not self.centres_m:
+            raise InputError("subareas_m", self.centres_m, "must be a non-empty sequence of (x, y) points")
         if len(self.centres_m) > MAX_INDEX:
-            raise InputError("subareas", len(self.centres_m), f"must be <= {MAX_INDEX}")
-        for i, c in enumerate(self.centres_m):
-            _check_point(f"subareas_m[{i}]", c)
-        if self.mode not in ("horizon", "periodic"):
-            raise InputError("mode", self.mode, 'must be "horizon" or "periodic"')
+            raise InputError("subareas_m", len(self.centres_m), f"must have at most {MAX_INDEX:,} points")
+        for key, (lo, hi) in RANGES.items():
+            object.__setattr__(self, key, check_real(key, getattr(self, key), lo, hi))
+        object.__setattr__(self, "station_m", _check_point("station_m", self.station_m))
+        centres = tuple(_check_point(f"subareas_m[{i}]", c) for i, c in enumerate(self.centres_m))
+        object.__setattr__(self, "centres_m", centres)
+        if self.radio is not None and not isinstance(self.radio, Radio):
+            raise InputError("radio", self.radio, "must be a Radio or None (no transmit power)")
+        check_mode("mode", self.mode)
 
     @property
     def subareas(self) -> int:
@@ -280,67 +294,31 @@ def physical_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> PhysicalIn
     InputError
         Naming the first flawed field and its value.
     """
-    if not isinstance(data, dict):
-        raise InputError("instance", data, "must be a JSON object")
-    unknown = sorted(set(data) - _FIELDS)
-    if unknown:
-        raise InputError(unknown[0], data[unknown[0]], "unknown key")
-    for key in _REQUIRED:
-        if key not in data:
-            raise InputError(key, None, "required key is missing")
-    if data["format"] != PHYSICAL_FORMAT:
-        raise InputError("format", data["format"], f'must be "{PHYSICAL_FORMAT}"')
-    station = _point("station_m", data["station_m"])
-    values = {}
-    for key in (*_REQUIRED[2:], "air_density_kg_m3", "lift_to_drag"):
-        if key in data:
-            values[key] = check_real(key, data[key], *RANGES[key])
-    mode = data.get("mode", "horizon")
-    if not isinstance(mode, str) or mode not in ("horizon", "periodic"):
-        raise InputError("mode", mode, 'must be "horizon" or "periodic"')
+    limits = check_limits(limits)
+    _check_keys(data)
+    values = _read_numbers(data)
+    mode = check_mode("mode", data.get("mode", "horizon"))
     name = check_text("name", data.get("name", "unnamed"))
     if ("grid" in data) == ("subareas_m" in data):
-        raise InputError("grid", data.get("grid"), 'give exactly one of "grid" and "subareas_m"')
-    horizon = slotted_horizon(values["duration_min"], values["slot_min"], mode)
-    charge_slots = slots_for(values["charge_min"], values["slot_min"])
+        given = "neither" if "grid" not in data else "both"
+        raise InputError(
+            "grid", data.get("grid", MISSING), f'give exactly one of "grid" and "subareas_m" ({given} given)'
+        )
+    # the slots the instance will need, checked with the subarea count before any centre is built
+    shape = (
+        slotted_horizon(values["duration_min"], values["slot_min"], mode),
+        slots_for(values["charge_min"], values["slot_min"]),
+        mode,
+        limits,
+    )
     if "grid" in data:
-        g = data["grid"]
-        if not isinstance(g, dict) or set(g) != {"rows", "cols", "width_m", "height_m"}:
-            raise InputError("grid", g, 'must be {"rows", "cols", "width_m", "height_m"}')
-        rows = check_int("grid.rows", g["rows"], minimum=1)
-        cols = check_int("grid.cols", g["cols"], minimum=1)
-        width = check_real("grid.width_m", g["width_m"], 0.0, COORDINATE_MAX_M, exclusive_min=True)
-        height = check_real("grid.height_m", g["height_m"], 0.0, COORDINATE_MAX_M, exclusive_min=True)
-        renames = slotted_renames(values)
-        renames["subareas"] = ("grid", f"{rows} x {cols}")
-        check_shape(rows * cols, horizon, charge_slots, mode, limits, renames)
-        centres = grid_centres_m(rows, cols, width, height)
-        radius = math.hypot(width / cols, height / rows) / 2
+        centres, radius = _read_grid(data["grid"], values, *shape)
     else:
-        pts = data["subareas_m"]
-        if not isinstance(pts, list) or not pts:
-            raise InputError("subareas_m", pts, "must be a non-empty list of [x, y] points")
-        check_shape(len(pts), horizon, charge_slots, mode, limits, slotted_renames({**values, "subareas_m": len(pts)}))
-        centres = tuple(_point(f"subareas_m[{i}]", p) for i, p in enumerate(pts))
-        radius = 0.0
-    radio_data = data.get("radio", {})
-    radio: Radio | None
-    if radio_data is None:
-        radio = None
-    else:
-        if not isinstance(radio_data, dict):
-            raise InputError("radio", radio_data, "must be an object or null")
-        allowed = set(Radio.__dataclass_fields__)
-        extra = sorted(set(radio_data) - allowed - {"cell_radius_m"})
-        if extra:
-            raise InputError(f"radio.{extra[0]}", radio_data[extra[0]], "unknown key")
-        ranges = {**RADIO_RANGES, "cell_radius_m": RANGES["cell_radius_m"]}
-        checked = {key: check_real(f"radio.{key}", v, *ranges[key]) for key, v in radio_data.items()}
-        radius = checked.pop("cell_radius_m", radius)
-        radio = Radio(**checked)
+        centres, radius = _read_points(data["subareas_m"], values, *shape), 0.0
+    radio, radius = _read_radio(data.get("radio", {}), radius)
     return PhysicalInstance(
         name=name,
-        station_m=station,
+        station_m=_point("station_m", data["station_m"]),
         centres_m=centres,
         cell_radius_m=radius,
         radio=radio,
@@ -349,6 +327,66 @@ def physical_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> PhysicalIn
         lift_to_drag=values.pop("lift_to_drag", 3.0),
         **values,
     )
+
+
+def _check_keys(data: Any) -> None:
+    """A mapping with the known keys, every required one, and the physical format."""
+    if not isinstance(data, dict):
+        raise InputError("instance", data, "must be a JSON object")
+    check_keys("instance", data, _FIELDS)
+    for key in _REQUIRED:
+        if key not in data:
+            raise InputError(key, MISSING, "is required")
+    if not isinstance(data["format"], str) or data["format"] != PHYSICAL_FORMAT:
+        raise InputError("format", data["format"], f'must be "{PHYSICAL_FORMAT}"')
+
+
+def _read_numbers(data: dict[str, Any]) -> dict[str, float]:
+    """The top-level numbers (`RANGES`), each checked for type and range; the
+    station is checked here too, so that errors come in the file's order."""
+    _point("station_m", data["station_m"])
+    keys = (*_REQUIRED[2:], "air_density_kg_m3", "lift_to_drag")
+    return {key: check_real(key, data[key], *RANGES[key]) for key in keys if key in data}
+
+
+def _read_grid(
+    g: Any, values: Mapping[str, Any], horizon: int, charge_slots: int, mode: str, limits: Limits
+) -> tuple[tuple[tuple[float, float], ...], float]:
+    """The centres of a ``grid`` and the radius of its cells (half a cell's diagonal)."""
+    if not isinstance(g, dict) or set(g) != {"rows", "cols", "width_m", "height_m"}:
+        raise InputError("grid", g, 'must be {"rows", "cols", "width_m", "height_m"}')
+    rows = check_int("grid.rows", g["rows"], minimum=1)
+    cols = check_int("grid.cols", g["cols"], minimum=1)
+    width = check_real("grid.width_m", g["width_m"], 0.0, COORDINATE_MAX_M, exclusive_min=True)
+    height = check_real("grid.height_m", g["height_m"], 0.0, COORDINATE_MAX_M, exclusive_min=True)
+    renames = slotted_renames(values)
+    renames["subareas"] = ("grid", f"{rows} x {cols}")
+    check_shape(rows * cols, horizon, charge_slots, mode, limits, renames)
+    return grid_centres_m(rows, cols, width, height), math.hypot(width / cols, height / rows) / 2
+
+
+def _read_points(
+    pts: Any, values: Mapping[str, Any], horizon: int, charge_slots: int, mode: str, limits: Limits
+) -> tuple[tuple[float, float], ...]:
+    """The centres listed in ``subareas_m``."""
+    if not isinstance(pts, list) or not pts:
+        raise InputError("subareas_m", pts, "must be a non-empty list of [x, y] points")
+    check_shape(len(pts), horizon, charge_slots, mode, limits, slotted_renames({**values, "subareas_m": len(pts)}))
+    return tuple(_point(f"subareas_m[{i}]", p) for i, p in enumerate(pts))
+
+
+def _read_radio(radio_data: Any, radius: float) -> tuple[Radio | None, float]:
+    """The ``radio`` object (null: no transmit power) and the cell radius, which
+    ``radio.cell_radius_m`` may set (else the grid's, or 0 for listed points)."""
+    if radio_data is None:
+        return None, radius
+    if not isinstance(radio_data, dict):
+        raise InputError("radio", radio_data, "must be an object or null")
+    check_keys("radio", radio_data, {*Radio.__dataclass_fields__, "cell_radius_m"}, prefix="radio.")
+    ranges = {**RADIO_RANGES, "cell_radius_m": RANGES["cell_radius_m"]}
+    checked = {key: check_real(f"radio.{key}", v, *ranges[key]) for key, v in radio_data.items()}
+    radius = checked.pop("cell_radius_m", radius)
+    return Radio(**checked), radius
 
 
 def _point(key: str, p: Any) -> tuple[float, float]:
@@ -360,8 +398,10 @@ def _point(key: str, p: Any) -> tuple[float, float]:
     )
 
 
-def _check_point(key: str, p: Any) -> None:
+def _check_point(key: str, p: Any) -> tuple[float, float]:
     if not isinstance(p, (tuple, list)) or len(p) != 2:
         raise InputError(key, p, "must be a point (x, y) in metres")
-    for k in (0, 1):
-        check_real(f"{key}[{k}]", p[k], -COORDINATE_MAX_M, COORDINATE_MAX_M)
+    return (
+        check_real(f"{key}[0]", p[0], -COORDINATE_MAX_M, COORDINATE_MAX_M),
+        check_real(f"{key}[1]", p[1], -COORDINATE_MAX_M, COORDINATE_MAX_M),
+    )

@@ -13,8 +13,21 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
-from .limits import DEFAULT_LIMITS, ENERGY_MAX, Limits, check_int, check_real, check_text
+from .errors import MISSING, InputError
+from .limits import (
+    DEFAULT_LIMITS,
+    ENERGY_MAX,
+    MAX_INDEX,
+    Limits,
+    check_int,
+    check_keys,
+    check_limits,
+    check_mode,
+    check_real,
+    check_text,
+    is_integer,
+    is_real,
+)
 
 SCHEDULE_FORMAT = "uavmilp-schedule/1"
 
@@ -33,6 +46,15 @@ class UavState:
     location: int
     battery: float
     charge_done: int | None = None
+
+    def __post_init__(self) -> None:
+        # Types only: the verifier judges the values (a location beyond N, a NaN battery).
+        if not is_integer(self.location):
+            raise InputError("location", self.location, "must be an integer")
+        if not is_real(self.battery):
+            raise InputError("battery", self.battery, "must be a number")
+        if self.charge_done is not None and not is_integer(self.charge_done):
+            raise InputError("charge_done", self.charge_done, "must be an integer or None")
 
 
 @dataclass(frozen=True)
@@ -63,11 +85,29 @@ class Schedule:
     _fleet: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        kind = np.asarray(self.kind, dtype=np.int8)
+        kind = _int_array(
+            "kind", self.kind, IDLE, MOVE, np.int8, "must be an action kind: 0 idle, 1 charge, 2 cover, 3 move"
+        )
         if kind.ndim != 2:
-            raise InputError("actions", kind.shape, "must be a list of rows")
-        src = np.asarray(self.src, dtype=np.int32).reshape(kind.shape)
-        dst = np.asarray(self.dst, dtype=np.int32).reshape(kind.shape)
+            raise InputError("kind", kind.shape, "must be a 2-D array, one row per UAV")
+        src = _int_array("src", self.src, -MAX_INDEX - 1, MAX_INDEX, np.int32)
+        dst = _int_array("dst", self.dst, -MAX_INDEX - 1, MAX_INDEX, np.int32)
+        for key, a in (("src", src), ("dst", dst)):
+            if a.shape != kind.shape:
+                raise InputError(key, a.shape, f"must have the shape of kind, {kind.shape}")
+        if not isinstance(self.instance, str):
+            raise InputError("instance", self.instance, "must be a string (the instance's name)")
+        if self.instance:  # it is printed: no control characters, no lone surrogates
+            check_text("instance", self.instance)
+        check_mode("mode", self.mode)
+        if self.initial is not None:
+            if not isinstance(self.initial, (tuple, list)) or not all(isinstance(s, UavState) for s in self.initial):
+                raise InputError("initial", self.initial, "must be None or a sequence of UavState, one per row")
+            object.__setattr__(self, "initial", tuple(self.initial))
+        if self.successor is not None:
+            if not isinstance(self.successor, (tuple, list)) or not all(is_integer(s) for s in self.successor):
+                raise InputError("successor", self.successor, "must be None or a sequence of row indices (integers)")
+            object.__setattr__(self, "successor", tuple(int(s) for s in self.successor))
         for a in (kind, src, dst):
             a.setflags(write=False)
         object.__setattr__(self, "kind", kind)
@@ -179,6 +219,24 @@ class Schedule:
         return out
 
 
+def _int_array(
+    name: str, values: Any, low: int, high: int, dtype: type[np.integer[Any]], why: str | None = None
+) -> np.ndarray:
+    """``values`` as a new integer array of ``dtype``, refused (never wrapped) when an
+    entry is not an integer in ``low..high``: numpy casts 2**40 to int32 as 0."""
+    try:
+        array = np.asarray(values)
+    except (TypeError, ValueError, OverflowError):  # ragged rows
+        raise InputError(name, values, "must be an array of integers") from None
+    if array.dtype.kind not in "iu" and not (array.dtype.kind == "f" and array.size == 0):
+        raise InputError(name, values, "must be an array of integers")
+    if array.size and (array.min() < low or array.max() > high):
+        bad = tuple(int(i) for i in np.argwhere((array < low) | (array > high))[0])
+        where = "".join(f"[{i}]" for i in bad)
+        raise InputError(f"{name}{where}", int(array[bad]), why or f"must be an integer in {low:,}..{high:,}")
+    return array.astype(dtype)
+
+
 def format_action(kind: int, src: int, dst: int) -> str:
     if kind == COVER:
         return f"cover:{src}"
@@ -258,15 +316,34 @@ def schedule_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> Schedule:
     InputError
         Naming the first flawed field and its value.
     """
+    limits = check_limits(limits)
     if not isinstance(data, dict):
         raise InputError("schedule", data, "must be a JSON object")
-    allowed = {"format", "instance", "actions", "mode", "initial", "successor"}
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        raise InputError(unknown[0], data[unknown[0]], "unknown key")
-    if data.get("format") != SCHEDULE_FORMAT:
-        raise InputError("format", data.get("format"), f'must be "{SCHEDULE_FORMAT}"')
-    rows = data.get("actions")
+    check_keys("schedule", data, ("format", "instance", "actions", "mode", "initial", "successor"))
+    fmt = data.get("format", MISSING)
+    if fmt is MISSING:
+        raise InputError("format", MISSING, f'is required ("{SCHEDULE_FORMAT}")')
+    if not isinstance(fmt, str) or fmt != SCHEDULE_FORMAT:
+        raise InputError("format", fmt, f'must be "{SCHEDULE_FORMAT}"')
+    rows = _action_rows(data.get("actions", MISSING), limits)
+    mode = check_mode("mode", data.get("mode", "horizon"))
+    name = data.get("instance", "unnamed")
+    if not isinstance(name, str):
+        raise InputError("instance", name, "must be a string")
+    if name:  # it is printed: no control characters, no lone surrogates
+        check_text("instance", name)
+    codes = _action_codes(rows)
+    initial = successor = None
+    if mode == "periodic":
+        initial = tuple(_parse_state(s, f"initial[{m}]") for m, s in enumerate(_list(data, "initial", len(rows))))
+        successor = _parse_successor(_list(data, "successor", len(rows)))
+    return Schedule(codes[:, :, 0].astype(np.int8), codes[:, :, 1], codes[:, :, 2], name, mode, initial, successor)
+
+
+def _action_rows(rows: Any, limits: Limits) -> list[list[Any]]:
+    """The ``actions`` rows, checked for shape and size before any action is parsed."""
+    if rows is MISSING:
+        raise InputError("actions", MISSING, "is required (a list of rows of actions)")
     if not isinstance(rows, list) or not all(isinstance(r, list) for r in rows):
         raise InputError("actions", rows, "must be a list of lists of actions")
     width = len(rows[0]) if rows else 0
@@ -281,14 +358,12 @@ def schedule_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> Schedule:
             f"{len(rows)} rows x {width} slots",
             f"{len(rows) * width:,} actions exceed the limit {limits.max_cells:,} (Limits.max_cells)",
         )
-    mode = data.get("mode", "horizon")
-    if not isinstance(mode, str) or mode not in ("horizon", "periodic"):
-        raise InputError("mode", mode, 'must be "horizon" or "periodic"')
-    name = data.get("instance", "unnamed")
-    if not isinstance(name, str):
-        raise InputError("instance", name, "must be a string")
-    if name:  # it is printed: no control characters, no lone surrogates
-        check_text("instance", name)
+    return rows
+
+
+def _action_codes(rows: list[list[Any]]) -> np.ndarray:
+    """(M, S, 3) kind, src and dst of every action string."""
+    width = len(rows[0]) if rows else 0
     codes = np.zeros((len(rows), width, 3), dtype=np.int32)
     seen: dict[str, tuple[int, int, int]] = {}  # a schedule spells few distinct actions
     for m, r in enumerate(rows):
@@ -301,29 +376,36 @@ def schedule_from_dict(data: Any, limits: Limits = DEFAULT_LIMITS) -> Schedule:
             row.append(code)
         if row:
             codes[m] = row
-    initial = successor = None
-    if mode == "periodic":
-        initial = tuple(_parse_state(s, f"initial[{m}]") for m, s in enumerate(_list(data, "initial", len(rows))))
-        succ = _list(data, "successor", len(rows))
-        for k, s in enumerate(succ):
-            check_int(f"successor[{k}]", s, minimum=0, maximum=max(0, len(rows) - 1))
-        if len(set(succ)) != len(succ):
-            raise InputError("successor", succ, "must be a permutation of the row indices 0..M-1")
-        successor = tuple(succ)
-    return Schedule(codes[:, :, 0].astype(np.int8), codes[:, :, 1], codes[:, :, 2], name, mode, initial, successor)
+    return codes
 
 
 def _list(data: dict[str, Any], key: str, n: int) -> list[Any]:
-    value = data.get(key)
+    value = data.get(key, MISSING)
+    if value is MISSING:
+        raise InputError(key, MISSING, f"is required in a periodic schedule (a list of {n} entries, one per row)")
     if not isinstance(value, list) or len(value) != n:
-        raise InputError(key, value, f"periodic schedules need a list of {n} entries, one per row")
+        raise InputError(key, value, f"must be a list of {n} entries, one per row")
     return value
 
 
+def _parse_successor(succ: list[Any]) -> tuple[int, ...]:
+    for k, s in enumerate(succ):
+        check_int(f"successor[{k}]", s, minimum=0, maximum=max(0, len(succ) - 1))
+    if len(set(succ)) != len(succ):
+        raise InputError("successor", succ, "must be a permutation of the row indices 0..M-1")
+    return tuple(succ)
+
+
+_STATE_KEYS = ("location", "battery", "charge_done")
+
+
 def _parse_state(s: Any, where: str) -> UavState:
-    if not isinstance(s, dict) or set(s) - {"location", "battery", "charge_done"}:
+    if not isinstance(s, dict) or not all(isinstance(k, str) and k in _STATE_KEYS for k in s):
         raise InputError(where, s, 'must be {"location": l, "battery": b, "charge_done": k or null}')
-    loc, bat, done = s.get("location"), s.get("battery"), s.get("charge_done")
+    loc, bat, done = s.get("location", MISSING), s.get("battery", MISSING), s.get("charge_done")
+    for key, value in (("location", loc), ("battery", bat)):
+        if value is MISSING:
+            raise InputError(f"{where}.{key}", MISSING, "is required")
     location = check_int(f"{where}.location", loc, minimum=0)
     # any finite number: a UAV may sit at -eps, and the verifier's `initial` rule judges the value
     battery = check_real(f"{where}.battery", bat, -ENERGY_MAX, ENERGY_MAX)
@@ -364,5 +446,6 @@ class ScheduleBuilder:
     def build(self, instance: str, mode: str = "horizon", **periodic: Any) -> Schedule:
         if not self._kind:
             shape = (0, self.slots)
-            return Schedule(np.zeros(shape), np.zeros(shape), np.zeros(shape), instance, mode, **periodic)
+            empty = np.zeros(shape, dtype=np.int8)
+            return Schedule(empty, empty, empty, instance, mode, **periodic)
         return Schedule(np.stack(self._kind), np.stack(self._src), np.stack(self._dst), instance, mode, **periodic)

@@ -40,9 +40,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .discretize import as_slotted
 from .energy import fits, tolerance
 from .errors import InputError
 from .instance import SlottedInstance
+from .physical import PhysicalInstance
 from .schedule import CHARGE, COVER, IDLE, MOVE, Schedule
 
 RULES = ("start", "place", "coverage", "end", "energy", "charging", "initial", "continuity", "drain")
@@ -97,13 +99,15 @@ class _Replay:
     owed: np.ndarray  # (M,) charge slots owed after the last slot
 
 
-def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
+def verify(instance: SlottedInstance | PhysicalInstance, schedule: Schedule) -> Report:
     """Check every rule of docs/formats.md for the instance's mode.
 
     Parameters
     ----------
     instance
-        The slotted instance the schedule is for.
+        The instance the schedule is for. A physical instance is discretized
+        first (`uavmilp.discretize.discretize`, as the CLI's ``verify`` does):
+        the schedule is checked against the slotted instance the methods solve.
     schedule
         The schedule, in the instance's mode.
 
@@ -115,8 +119,12 @@ def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
     Raises
     ------
     InputError
-        When the schedule is not well formed for the instance (module docstring).
+        When the schedule is not well formed for the instance (module
+        docstring), when ``instance`` is no instance (field ``instance``) or
+        ``schedule`` no `Schedule` (field ``schedule``), or when a physical
+        instance cannot be discretized.
     """
+    instance = as_slotted(instance)
     check_input(instance, schedule)
     out: list[Violation] = []
     periodic = instance.mode == "periodic"
@@ -151,6 +159,10 @@ def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
 def check_input(instance: SlottedInstance, schedule: Schedule) -> None:
     """Raise :class:`InputError` naming the field when the schedule is not well
     formed for the instance (see the module docstring); return None otherwise."""
+    if not isinstance(instance, SlottedInstance):
+        raise InputError("instance", instance, "must be a SlottedInstance (or, for verify, a PhysicalInstance)")
+    if not isinstance(schedule, Schedule):
+        raise InputError("schedule", schedule, "must be a Schedule (schedule_from_dict reads the file's mapping)")
     n = instance.subareas
     if schedule.mode != instance.mode:
         raise InputError("mode", schedule.mode, f"the instance {instance.name!r} is in {instance.mode} mode")
