@@ -1,9 +1,11 @@
 from __future__ import annotations
 
 import codecs
+import contextlib
 import json
 import os
 import stat
+import threading
 
 import pytest
 
@@ -206,3 +208,96 @@ def test_written_instance_reads_back(tmp_path):
     inst = uniform_instance(3, 10, 8, 1, 2, 1)
     uio.write_instance(tmp_path / "i.json", inst)
     assert read_instance(tmp_path / "i.json") == inst
+
+
+# -- anything but a regular file is refused before it is opened ----------------------
+
+GUARD_SECONDS = 10.0  # a call still running after this has hung (opening a FIFO blocks)
+
+
+def _returns_promptly(call):
+    """Run ``call`` in a thread; fail (instead of hanging the suite) when it does not return in time."""
+    outcome: dict[str, object] = {}
+
+    def run() -> None:
+        try:
+            outcome["value"] = call()
+        except BaseException as exc:  # handed to the test thread
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    thread.join(GUARD_SECONDS)
+    if thread.is_alive():
+        pytest.fail(f"the call did not return within {GUARD_SECONDS:g} s")
+    if "error" in outcome:
+        raise outcome["error"]  # type: ignore[misc]
+    return outcome.get("value")
+
+
+@pytest.fixture
+def fifo(tmp_path):
+    """A FIFO nobody writes to; on teardown, a writer end is opened once so that a
+    reader stuck in open() (a regression) is released."""
+    path = tmp_path / "fifo.json"
+    os.mkfifo(path)
+    yield path
+    with contextlib.suppress(OSError):  # ENXIO: no reader waiting, nothing to release
+        os.close(os.open(path, os.O_WRONLY | os.O_NONBLOCK))
+
+
+@pytest.mark.parametrize("read", [read_instance, read_schedule])
+def test_a_fifo_is_refused_without_opening_it(fifo, read):
+    with pytest.raises(InputError) as err:
+        _returns_promptly(lambda: read(fifo))
+    assert err.value.field in ("instance file", "schedule file") and err.value.value == str(fifo)
+    assert "cannot be read: it is a FIFO, not a regular file" in str(err.value)
+
+
+def test_check_regular_file(tmp_path, fifo):
+    good = tmp_path / "good.json"
+    good.write_text("{}", encoding="utf-8")
+    link = tmp_path / "link.json"
+    link.symlink_to(good)
+    assert uio.check_regular_file(good, "sweep config") == good
+    assert uio.check_regular_file(str(link), "sweep config") == link  # a link to a regular file is one
+    for path, why in [
+        (fifo, "it is a FIFO"),
+        (tmp_path, "it is a directory"),
+        (tmp_path / "gone.json", "No such file or directory"),
+        (tmp_path / "good.json" / "x", "Not a directory"),
+        (str(tmp_path / "nul\x00.json"), "cannot be read"),
+    ]:
+        with pytest.raises(InputError, match="cannot be read") as err:
+            uio.check_regular_file(path, "sweep config")
+        assert err.value.field == "sweep config" and why in str(err.value)
+    if os.path.exists("/dev/null"):
+        with pytest.raises(InputError, match="it is a character device"):
+            uio.check_regular_file("/dev/null", "results file")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["show", "{fifo}"],
+        ["verify", "{fifo}", "{schedule}"],
+        ["verify", "{instance}", "{fifo}"],
+        ["solve", "{fifo}"],
+        ["solve", "{instance}", "--method", "milp", "--warm-start", "{fifo}"],
+        ["discretize", "{fifo}", "-o", "{out}"],
+    ],
+    ids=["show", "verify-instance", "verify-schedule", "solve", "solve-warm-start", "discretize"],
+)
+def test_every_command_refuses_a_fifo_promptly(tmp_path, fifo, capsys, argv):
+    from uavmilp import cli
+
+    instance = tmp_path / "tiny.json"
+    instance.write_text(json.dumps(GOOD), encoding="utf-8")
+    schedule = tmp_path / "schedule.json"
+    schedule.write_text(json.dumps({"format": "uavmilp-schedule/1", "actions": [["idle"] * 7]}), encoding="utf-8")
+    out = tmp_path / "out.json"
+    args = [a.format(fifo=fifo, instance=instance, schedule=schedule, out=out) for a in argv]
+    assert _returns_promptly(lambda: cli.main(args)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(fifo) in err[0] and "not a regular file" in err[0], err
+    assert not out.exists()

@@ -133,8 +133,8 @@ def check_regular_file(path: Any, what: str) -> Path:
     Raises
     ------
     InputError
-        Naming ``what`` and the path: "cannot be read" when it does not exist
-        or cannot be stat'ed, "is not a regular file" for a FIFO, a socket, a
+        Naming ``what`` and the path, saying it "cannot be read" and why: it
+        does not exist or cannot be stat'ed, or it is a FIFO, a socket, a
         device or a directory.
     """
     target = check_path(path, what)
@@ -144,7 +144,7 @@ def check_regular_file(path: Any, what: str) -> Path:
         why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise InputError(what, str(path), f"cannot be read ({why})") from None
     if not stat.S_ISREG(mode):
-        raise InputError(what, str(path), f"is not a regular file (it is {_file_kind(mode)}); nothing was read")
+        raise InputError(what, str(path), f"cannot be read: it is {_file_kind(mode)}, not a regular file")
     return target
 
 
@@ -192,7 +192,7 @@ def read_bytes(path: str | os.PathLike[str], what: str, limits: Limits = DEFAULT
         fd = os.open(target, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
         with os.fdopen(fd, "rb") as fh:
             if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
-                raise InputError(what, str(path), "is not a regular file; nothing was read")
+                raise InputError(what, str(path), "cannot be read: it is no longer a regular file")
             data = fh.read(cap + 1)
     except OSError as exc:
         raise InputError(what, str(path), f"cannot be read ({exc.strerror or exc})") from None
