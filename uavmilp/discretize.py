@@ -72,17 +72,7 @@ def discretize(physical: PhysicalInstance, limits: Limits | None = None) -> Slot
     if limits is not None:
         check_shape(physical.subareas, horizon, charge_slots, physical.mode, limits, renames)
     slot_s = physical.slot_min * 60.0
-    dist = distances_m(physical)
-    fly_s = dist / physical.speed_m_s
-    worst = np.unravel_index(int(np.argmax(fly_s)), fly_s.shape)
-    if fly_s[worst] > slot_s * (1 + 1e-12):
-        i, j = (int(x) for x in worst)
-        raise InputError(
-            "slot_min",
-            physical.slot_min,
-            f"the move {i}->{j} ({dist[i, j]:.1f} m at {physical.speed_m_s} m/s) takes "
-            f"{fly_s[i, j] / 60:.2f} min, longer than one slot",
-        )
+    fly_s = _flight_seconds(physical, slot_s)
     move_wh = (physical.travel_power_w * fly_s + physical.cover_power_w * (slot_s - fly_s)) / 3600.0
     np.fill_diagonal(move_wh, 0.0)
     cover_wh = physical.cover_power_w * slot_s / 3600.0
@@ -104,6 +94,22 @@ def discretize(physical: PhysicalInstance, limits: Limits | None = None) -> Slot
     if limits is not None:
         check_size(inst, limits, renames)
     return inst
+
+
+def _flight_seconds(physical: PhysicalInstance, slot_s: float) -> np.ndarray:
+    """(N+1)x(N+1) flight times d / v in seconds, each within one slot (assumption 4)."""
+    dist = distances_m(physical)
+    fly_s = dist / physical.speed_m_s
+    worst = np.unravel_index(int(np.argmax(fly_s)), fly_s.shape)
+    if fly_s[worst] > slot_s * (1 + 1e-12):
+        i, j = (int(x) for x in worst)
+        raise InputError(
+            "slot_min",
+            physical.slot_min,
+            f"is shorter than the move {i}->{j}: {dist[i, j]:.1f} m at {physical.speed_m_s} m/s takes "
+            f"{fly_s[i, j] / 60:.2f} min, and every move must fit in one slot",
+        )
+    return fly_s  # type: ignore[no-any-return]
 
 
 def check_physical_size(physical: PhysicalInstance, limits: Limits) -> SizeEstimate | None:

@@ -24,7 +24,7 @@ import numpy as np
 
 from .errors import InputError
 from .instance import SlottedInstance, uniform_instance
-from .limits import check_int, check_real
+from .limits import ENERGY_MAX, check_int, check_mode, check_real
 from .physical import PHYSICAL_FORMAT
 
 FAMILIES = ("uniform-grid", "grid", "line", "random", "table2")
@@ -38,6 +38,12 @@ class Energies:
     move_per_unit: float = 1.0
     step: float = 1.0
     charge_slots: int = 2
+
+    def __post_init__(self) -> None:
+        for key in ("battery", "cover", "move_base", "move_per_unit", "step"):
+            # a step of 0 would divide by zero; the instance checks the energies' own ranges
+            check_real(key, getattr(self, key), 0.0, ENERGY_MAX, exclusive_min=key == "step")
+        check_int("charge_slots", self.charge_slots, minimum=0)
 
 
 def _from_points(points: np.ndarray, horizon: int, en: Energies, mode: str, name: str) -> SlottedInstance:
@@ -70,10 +76,45 @@ def generate(
     mode: str = "horizon",
     energies: Energies | None = None,
 ) -> SlottedInstance:
+    """A slotted instance of one seeded family (module docstring).
+
+    Parameters
+    ----------
+    family
+        ``uniform-grid``, ``grid``, ``line`` or ``random`` (``table2`` is `table2`).
+    rows, cols
+        The grid's shape (grid families).
+    n
+        Subareas (``line``, ``random``).
+    side
+        The square's side (``random``).
+    horizon
+        T, or the period P in periodic mode.
+    seed
+        The seed of ``random``.
+    mode
+        ``"horizon"`` or ``"periodic"``.
+    energies
+        Battery, cover and move energies and the charge slots.
+
+    Returns
+    -------
+    SlottedInstance
+        The validated instance.
+
+    Raises
+    ------
+    InputError
+        Naming the flawed argument.
+    """
+    if energies is not None and not isinstance(energies, Energies):
+        raise InputError("energies", energies, "must be an Energies or None")
     en = energies or Energies()
     for key, value, least in (("rows", rows, 1), ("cols", cols, 1), ("n", n, 1), ("horizon", horizon, 2)):
         check_int(key, value, minimum=least)
+    check_int("seed", seed, minimum=0, maximum=2**63 - 1)
     check_real("side", side, 1e-9, 1e9)
+    check_mode("mode", mode)
     tag = f"P{horizon}" if mode == "periodic" else f"T{horizon}"
     if family == "uniform-grid":
         return uniform_instance(
@@ -96,7 +137,7 @@ def generate(
         rng = np.random.default_rng(seed)
         pts = rng.uniform(0.0, side, size=(n, 2))
         return _from_points(pts, horizon, en, mode, f"random-{n}-s{seed}-{tag}")
-    raise InputError("family", family, f"must be one of {', '.join(FAMILIES)}")
+    raise InputError("family", family, f"must be one of {', '.join(FAMILIES[:-1])} (table2 has its own function)")
 
 
 def table2(
@@ -112,8 +153,9 @@ def table2(
     check_int("rows", rows, minimum=1)
     check_int("cols", cols, minimum=1)
     for key, v in {"battery_wh": battery_wh, "slot_min": slot_min, "duration_min": duration_min}.items():
-        if not (math.isfinite(v) and v > 0):
-            raise InputError(key, v, "must be > 0")
+        check_real(key, v, 0.0, math.inf, exclusive_min=True)  # the file's own ranges are checked when it is read
+    check_real("charge_min", charge_min, 0.0, math.inf)
+    check_mode("mode", mode)
     return {
         "format": PHYSICAL_FORMAT,
         "name": f"table2-{rows}x{cols}-E{battery_wh:g}-c{charge_min:g}-h{slot_min:g}",

@@ -38,7 +38,9 @@ def _unique_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, value in pairs:
         if key in out:
-            raise InputError(key, value, f"duplicate key (first value {out[key]!r:.40})")
+            raise InputError(
+                key, value, f"is a duplicate key: a key may appear once per object (first value {out[key]!r:.40})"
+            )
         out[key] = value
     return out
 

@@ -354,7 +354,7 @@ def _read_grid(
 ) -> tuple[tuple[tuple[float, float], ...], float]:
     """The centres of a ``grid`` and the radius of its cells (half a cell's diagonal)."""
     if not isinstance(g, dict) or set(g) != {"rows", "cols", "width_m", "height_m"}:
-        raise InputError("grid", g, 'must be {"rows", "cols", "width_m", "height_m"}')
+        raise InputError("grid", g, 'must be an object with exactly the keys "rows", "cols", "width_m" and "height_m"')
     rows = check_int("grid.rows", g["rows"], minimum=1)
     cols = check_int("grid.cols", g["cols"], minimum=1)
     width = check_real("grid.width_m", g["width_m"], 0.0, COORDINATE_MAX_M, exclusive_min=True)

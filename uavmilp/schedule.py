@@ -277,7 +277,7 @@ def parse_action(text: Any, where: str) -> tuple[int, int, int]:
         move) are refused too, as is an index of more than 9 digits.
     """
     if not isinstance(text, str):
-        raise InputError(where, text, "an action must be a string")
+        raise InputError(where, text, 'must be a string, an action such as "idle" or "cover:1"')
     if text == "idle":
         return IDLE, 0, 0
     if text == "charge":
@@ -349,9 +349,11 @@ def _action_rows(rows: Any, limits: Limits) -> list[list[Any]]:
     width = len(rows[0]) if rows else 0
     for m, r in enumerate(rows):
         if len(r) != width:
-            raise InputError(f"actions[{m}]", len(r), f"every row needs {width} actions, like row 0")
+            raise InputError(f"actions[{m}]", len(r), f"must have {width} actions, as row 0 has")
     if width > limits.max_slots:
-        raise InputError("actions", width, f"rows of {width:,} slots exceed {limits.max_slots:,} (Limits.max_slots)")
+        raise InputError(
+            "actions", width, f"rows of {width:,} slots exceed the limit of {limits.max_slots:,} (Limits.max_slots)"
+        )
     if len(rows) * width > limits.max_cells:
         raise InputError(
             "actions",

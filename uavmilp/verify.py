@@ -165,7 +165,11 @@ def check_input(instance: SlottedInstance, schedule: Schedule) -> None:
         raise InputError("schedule", schedule, "must be a Schedule (schedule_from_dict reads the file's mapping)")
     n = instance.subareas
     if schedule.mode != instance.mode:
-        raise InputError("mode", schedule.mode, f"the instance {instance.name!r} is in {instance.mode} mode")
+        raise InputError(
+            "mode",
+            schedule.mode,
+            f"must be {instance.mode!r}: the instance {instance.name!r} is in {instance.mode} mode",
+        )
     if schedule.rows == 0:
         raise InputError("actions", [], "a schedule needs at least one row")
     if schedule.slots != instance.slots:
@@ -195,7 +199,7 @@ def _check_periodic_input(instance: SlottedInstance, schedule: Schedule) -> None
     m_rows, n = schedule.rows, instance.subareas
     states, succ = schedule.initial, schedule.successor
     if states is None or len(states) != m_rows:
-        raise InputError("initial", states, f"a periodic schedule needs one initial state per row ({m_rows})")
+        raise InputError("initial", states, f"must be one initial state per row ({m_rows}) in a periodic schedule")
     if succ is None or len(succ) != m_rows or sorted(succ) != list(range(m_rows)):
         raise InputError("successor", succ, f"must be a permutation of the row indices 0..{m_rows - 1}")
     for m, s in enumerate(states):
