@@ -79,3 +79,22 @@ def test_physical_size_check(paper_path, data_dir):
     assert est is not None and est.subareas == 16 and est.run_slots == 194
     # cannot be discretized at all: that error is the methods' to report, not the guard's
     assert check_physical_size(read_instance(data_dir / "bad-physical-slow-move.json"), DEFAULT_LIMITS) is None
+
+
+def test_discretize_refuses_what_is_not_physical(paper_path):
+    slotted = discretize(read_instance(paper_path))
+    with pytest.raises(InputError, match=r"^physical: is a slotted instance already"):
+        discretize(slotted)
+    with pytest.raises(InputError, match=r"^physical: must be a PhysicalInstance"):
+        discretize({"format": "uavmilp-physical/1"})
+    with pytest.raises(InputError, match=r"^limits: must be a uavmilp\.Limits"):
+        discretize(read_instance(paper_path), {"max_slots": 5})
+
+
+def test_a_move_longer_than_a_slot_says_so_in_a_sentence(paper_path):
+    slow = dataclasses.replace(read_instance(paper_path), speed_m_s=0.5)
+    with pytest.raises(InputError) as err:
+        discretize(slow)
+    assert err.value.field == "slot_min"
+    assert err.value.why.startswith("is shorter than the move 0->16: ")
+    assert err.value.why.endswith("min, and every move must fit in one slot")

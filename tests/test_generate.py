@@ -36,3 +36,23 @@ def test_table2_defaults_to_the_papers_4x4():
 def test_unknown_family():
     with pytest.raises(InputError, match="family"):
         generate("hexagon")
+
+
+@pytest.mark.parametrize(
+    ("call", "field"),
+    [
+        (lambda: generate("grid", rows="3"), "rows"),
+        (lambda: generate("grid", mode="cyclic"), "mode"),
+        (lambda: generate("random", seed=-1), "seed"),
+        (lambda: generate("grid", energies={"battery": 20}), "energies"),
+        (lambda: generate("grid", energies=Energies(step=0)), "step"),
+        (lambda: generate(None), "family"),
+        (lambda: table2(battery_wh="880"), "battery_wh"),
+        (lambda: table2(charge_min=None), "charge_min"),
+        (lambda: table2(mode=None), "mode"),
+    ],
+)
+def test_bad_arguments_name_the_argument(call, field):
+    with pytest.raises(InputError) as err:
+        call()
+    assert err.value.field == field

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -214,3 +215,78 @@ def test_every_shipped_instance_is_within_the_default_limits(data_dir, paper_pat
         inst = read_instance(path)
         slotted = inst if isinstance(inst, SlottedInstance) else discretize(inst)
         assert check_size(slotted).cells <= DEFAULT_LIMITS.max_cells
+
+
+# -- the lower end of the energy range is inclusive (docs/limits.md) ------------------
+
+ABOVE_SLACK = 2.0**-47  # relative: past the rounding slack (2**-50) that the boundary allows
+
+
+@pytest.mark.parametrize("battery", [6, 1, 3, 7, 0.1, 880.0, 1e15, 1e-290])
+def test_battery_over_cover_of_exactly_1e15_is_accepted(battery):
+    # the documented maximum MAX_COVER_SLOTS = ENERGY_REL_MIN^-1 = 1e15, written either way round
+    for cover in {battery * 1e-15, battery / 1e15}:
+        inst = uniform_instance(1, 3, battery, cover, 0)
+        assert inst.cover[1] == cover
+        above = uniform_instance(1, 3, battery, cover * (1 + ABOVE_SLACK), 0)  # just inside: more energy
+        assert above.cover[1] > cover
+        with pytest.raises(InputError) as err:  # just past: a charge would cover more than 1e15 slots
+            uniform_instance(1, 3, battery, cover * (1 - ABOVE_SLACK), 0)
+        assert err.value.field == "cover_energy[1]"
+
+
+def test_the_issue_example_6e_15_is_accepted_and_just_below_refused_with_a_consistent_message():
+    assert uniform_instance(1, 3, 6, 6e-15, 0).cover[1] == 6e-15
+    assert instance_from_dict(TINY_INSTANCE_DATA | {"battery": 6, "cover_energy": 6e-15, "move_energy": 0}) is not None
+    with pytest.raises(InputError) as err:
+        uniform_instance(1, 3, 6, 5e-15, 0)
+    text = str(err.value)
+    assert text.startswith("cover_energy[1]: must be at least 1e-15 of the battery, 6e-15:")
+    assert "battery / cover_energy[1] = 1.2e+15" in text and text.endswith("(got 5e-15)")
+    with pytest.raises(InputError) as err:  # a hair below: the ratio is shown with all its digits
+        uniform_instance(1, 3, 6, 6e-15 * (1 - ABOVE_SLACK), 0)
+    assert "= 1000000000000007" in str(err.value)
+
+
+def test_move_energy_boundary_is_inclusive_too():
+    assert uniform_instance(1, 3, 6, 1, 6e-15).move[0, 1] == 6e-15
+    with pytest.raises(InputError, match=r"^move_energy\[0\]\[1\]: must be 0 or at least 1e-15 of the battery"):
+        uniform_instance(1, 3, 6, 1, 6e-15 * (1 - ABOVE_SLACK))
+
+
+def test_upper_energy_boundary_is_inclusive():
+    assert uniform_instance(1, 3, 1e15, 1e15, 1e15).cover[1] == 1e15
+    with pytest.raises(InputError, match=r"^battery: must be <= 1e\+15"):
+        uniform_instance(1, 3, 1e15 * (1 + 2**-52), 1, 1)
+
+
+# -- messages say the rule they check -------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"battery": -5}, "battery: must be > 0 (got -5)"),  # was "must be >= 0", the rule is > 0
+        ({"battery": 0}, "battery: must be > 0 (got 0)"),
+        ({"battery": 1e-301}, "battery: must be >= 1e-300 (got 1e-301)"),
+        ({"cover_energy": -1}, "cover_energy: must be > 0 (got -1)"),  # was "must be >= 0"
+        ({"cover_energy": 0}, "cover_energy: must be > 0 (got 0)"),
+        ({"cover_energy": [1, -1]}, "cover_energy[2]: must be > 0 (got -1.0)"),  # was "must be >= 0"
+        ({"move_energy": -1}, "move_energy: must be >= 0 (got -1)"),
+        ({"colour": "red"}, "colour: is not a known key (docs/formats.md lists the keys) (got 'red')"),
+        ({"horizon": 1}, "horizon: must be >= 2 (got 1)"),
+    ],
+)
+def test_each_message_states_the_rule_it_checks(changes, message):
+    with pytest.raises(InputError) as err:
+        instance_from_dict(TINY_INSTANCE_DATA | changes)
+    assert str(err.value) == message
+
+
+def test_a_cover_energy_that_is_not_positive_never_says_0_is_allowed():
+    for bad in (0, -1):
+        with pytest.raises(InputError) as err:
+            SlottedInstance(
+                subareas=1, horizon=3, battery=5, cover_energy=(0, bad), move_energy=np.ones((2, 2)), charge_slots=0
+            )
+        assert err.value.why == "must be > 0"

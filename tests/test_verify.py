@@ -196,3 +196,24 @@ def test_verifier_imports_no_solver():
     code = "import sys, uavmilp.verify; print(any(m.split('.')[0] in ('pyomo', 'highspy') for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_verify_takes_a_physical_instance_and_discretizes_it(paper_path):
+    from uavmilp import discretize, read_instance, solve
+
+    physical = read_instance(paper_path)
+    slotted = discretize(physical)
+    schedule = solve(slotted, "cle").schedule
+    on_physical, on_slotted = verify(physical, schedule), verify(slotted, schedule)
+    assert on_physical.ok and on_physical == on_slotted
+    broken = schedule_from_dict(schedule.to_dict() | {"actions": schedule.to_dict()["actions"][1:]})
+    assert verify(physical, broken).violations == verify(slotted, broken).violations != ()
+
+
+@pytest.mark.parametrize(
+    ("instance", "schedule", "field"), [(None, "ok", "instance"), (INST, None, "schedule"), ("x", "ok", "instance")]
+)
+def test_verify_names_what_is_not_an_instance_or_a_schedule(instance, schedule, field):
+    with pytest.raises(InputError) as err:
+        verify(instance, sched(A, B, C) if schedule == "ok" else schedule)
+    assert err.value.field == field
