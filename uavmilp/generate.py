@@ -82,18 +82,11 @@ def generate(
     ----------
     family
         ``uniform-grid``, ``grid``, ``line`` or ``random`` (``table2`` is `table2`).
-    rows, cols
-        The grid's shape (grid families).
-    n
-        Subareas (``line``, ``random``).
-    side
-        The square's side (``random``).
-    horizon
-        T, or the period P in periodic mode.
-    seed
-        The seed of ``random``.
-    mode
-        ``"horizon"`` or ``"periodic"``.
+    rows, cols, n, side, seed
+        The grid's shape (grid families); the subareas (``line``, ``random``);
+        the square's side and the seed (``random``).
+    horizon, mode
+        T, or the period P in ``"periodic"`` mode.
     energies
         Battery, cover and move energies and the charge slots.
 
@@ -127,16 +120,18 @@ def generate(
             mode=mode,  # type: ignore[arg-type]
             name=f"uniform-grid-{rows}x{cols}-{tag}",
         )
+    pts, name = _family_points(family, rows, cols, n, side, seed)
+    return _from_points(pts, horizon, en, mode, f"{name}-{tag}")
+
+
+def _family_points(family: str, rows: int, cols: int, n: int, side: float, seed: int) -> tuple[np.ndarray, str]:
+    """The subarea points of a distance-dependent family, and the start of its name."""
     if family == "grid":
-        pts = np.array([(c + 0.5, r + 0.5) for r in range(rows) for c in range(cols)])
-        return _from_points(pts, horizon, en, mode, f"grid-{rows}x{cols}-{tag}")
+        return np.array([(c + 0.5, r + 0.5) for r in range(rows) for c in range(cols)]), f"grid-{rows}x{cols}"
     if family == "line":
-        pts = np.array([(float(k), 0.0) for k in range(1, n + 1)])
-        return _from_points(pts, horizon, en, mode, f"line-{n}-{tag}")
+        return np.array([(float(k), 0.0) for k in range(1, n + 1)]), f"line-{n}"
     if family == "random":
-        rng = np.random.default_rng(seed)
-        pts = rng.uniform(0.0, side, size=(n, 2))
-        return _from_points(pts, horizon, en, mode, f"random-{n}-s{seed}-{tag}")
+        return np.random.default_rng(seed).uniform(0.0, side, size=(n, 2)), f"random-{n}-s{seed}"
     raise InputError("family", family, f"must be one of {', '.join(FAMILIES[:-1])} (table2 has its own function)")
 
 

@@ -56,6 +56,11 @@ class SlottedInstance:
         charge_slots: Tc, slots spent charging after every arrival.
         mode: "horizon" (the paper's) or "periodic".
         max_uavs: optional upper bound on the fleet for the solvers.
+        name: a printable name (1 to 256 characters).
+
+    Building one checks every field against the hard limits (docs/limits.md)
+    and raises `InputError` naming the first flawed one; numpy integers and
+    arrays are accepted where ints and lists go.
     """
 
     subareas: int

@@ -82,7 +82,10 @@ class Radio:
 class PhysicalInstance:
     """A physical coverage instance (paper Table II fields, SI-ish units in names).
 
-    Subarea centres are in metres; the station is location 0.
+    Subarea centres are in metres; the station is location 0. Every field is
+    checked when the instance is built (`RANGES`); a flaw raises `InputError`
+    naming the field as the file names it (``subareas_m`` for ``centres_m``).
+    Numbers are stored as floats, points as tuples.
     """
 
     name: str

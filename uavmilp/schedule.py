@@ -73,6 +73,12 @@ class Schedule:
         mode: "horizon" or "periodic".
         initial: periodic mode, one initial state per row.
         successor: periodic mode, the row each row continues as next period.
+
+    Building one checks the types (docs/limits.md, Python callers): integer
+    arrays of one 2-D shape, kinds in 0..3, indices within int32 (never
+    wrapped), a mode, a printable name, and sequences of `UavState` and of
+    row indices; a flaw raises `InputError` naming the field. Whether the
+    actions make sense for an instance is the verifier's to judge.
     """
 
     kind: np.ndarray
