@@ -290,3 +290,12 @@ def test_a_cover_energy_that_is_not_positive_never_says_0_is_allowed():
                 subareas=1, horizon=3, battery=5, cover_energy=(0, bad), move_energy=np.ones((2, 2)), charge_slots=0
             )
         assert err.value.why == "must be > 0"
+
+
+def test_the_boundary_file_is_read_shown_and_solved(data_dir, capsys):
+    from uavmilp import cli
+
+    inst = read_instance(data_dir / "good-cover-boundary.json")
+    assert inst.battery / inst.cover[1] == 1e15
+    assert cli.main(["show", str(data_dir / "good-cover-boundary.json")]) == 0
+    assert solve(inst, "cle").report.ok
