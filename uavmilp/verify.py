@@ -19,7 +19,9 @@ instance:
 * periodic mode: ``initial`` or ``successor`` is missing or not one per row,
   ``successor`` is not a permutation of the rows, an initial location is
   outside 0..N, an initial battery is not finite, a ``charge_done`` is
-  negative.
+  negative;
+* ``instance`` is no instance or ``schedule`` no `Schedule` (fields
+  ``instance``, ``schedule``). A physical instance is discretized first.
 
 A well-formed schedule is checked against every rule and each broken rule is a
 :class:`Violation` (the CLI's exit 1): ``start``, ``place``, ``coverage``,
