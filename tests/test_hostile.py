@@ -109,6 +109,7 @@ _RUNNER = textwrap.dedent(
 
     signal.signal(signal.SIGALRM, timeout)
     from uavmilp.cli import main
+    import uavmilp.solving  # imported once up front: each case's time is its refusal, not Pyomo's import (~2 s)
     for case in json.loads(open(sys.argv[1], encoding="utf-8").read()):
         out, err = io.StringIO(), io.StringIO()
         start = time.perf_counter()
