@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import InputError
 from .instance import SlottedInstance
-from .limits import Limits, SizeEstimate, check_shape, check_size
+from .limits import Limits, SizeEstimate, check_limits, check_shape, check_size
 from .physical import PhysicalInstance, slots_for, slotted_horizon, slotted_renames
 
 ENERGY_STEP_WH = 1e-6
@@ -57,25 +57,22 @@ def discretize(physical: PhysicalInstance, limits: Limits | None = None) -> Slot
     InputError
         When a move takes longer than a slot, a derived energy is out of range,
         or the instance exceeds ``limits``; fields are named as the physical
-        file names them.
+        file names them. Field ``physical`` when it is no `PhysicalInstance`
+        (a slotted instance needs no discretizing), ``limits`` when that is no
+        `Limits`.
     """
+    if not isinstance(physical, PhysicalInstance):
+        why = "is a slotted instance already" if isinstance(physical, SlottedInstance) else "must be a PhysicalInstance"
+        raise InputError("physical", physical, why)
+    if limits is not None:
+        check_limits(limits)
     renames = slotted_renames(physical)
     horizon = slotted_horizon(physical.duration_min, physical.slot_min, physical.mode)
     charge_slots = slots_for(physical.charge_min, physical.slot_min)
     if limits is not None:
         check_shape(physical.subareas, horizon, charge_slots, physical.mode, limits, renames)
     slot_s = physical.slot_min * 60.0
-    dist = distances_m(physical)
-    fly_s = dist / physical.speed_m_s
-    worst = np.unravel_index(int(np.argmax(fly_s)), fly_s.shape)
-    if fly_s[worst] > slot_s * (1 + 1e-12):
-        i, j = (int(x) for x in worst)
-        raise InputError(
-            "slot_min",
-            physical.slot_min,
-            f"the move {i}->{j} ({dist[i, j]:.1f} m at {physical.speed_m_s} m/s) takes "
-            f"{fly_s[i, j] / 60:.2f} min, longer than one slot",
-        )
+    fly_s = _flight_seconds(physical, slot_s)
     move_wh = (physical.travel_power_w * fly_s + physical.cover_power_w * (slot_s - fly_s)) / 3600.0
     np.fill_diagonal(move_wh, 0.0)
     cover_wh = physical.cover_power_w * slot_s / 3600.0
@@ -97,6 +94,22 @@ def discretize(physical: PhysicalInstance, limits: Limits | None = None) -> Slot
     if limits is not None:
         check_size(inst, limits, renames)
     return inst
+
+
+def _flight_seconds(physical: PhysicalInstance, slot_s: float) -> np.ndarray:
+    """(N+1)x(N+1) flight times d / v in seconds, each within one slot (assumption 4)."""
+    dist = distances_m(physical)
+    fly_s = dist / physical.speed_m_s
+    worst = np.unravel_index(int(np.argmax(fly_s)), fly_s.shape)
+    if fly_s[worst] > slot_s * (1 + 1e-12):
+        i, j = (int(x) for x in worst)
+        raise InputError(
+            "slot_min",
+            physical.slot_min,
+            f"is shorter than the move {i}->{j}: {dist[i, j]:.1f} m at {physical.speed_m_s} m/s takes "
+            f"{fly_s[i, j] / 60:.2f} min, and every move must fit in one slot",
+        )
+    return fly_s  # type: ignore[no-any-return]
 
 
 def check_physical_size(physical: PhysicalInstance, limits: Limits) -> SizeEstimate | None:
@@ -148,5 +161,15 @@ def as_slotted(instance: SlottedInstance | PhysicalInstance) -> SlottedInstance:
     -------
     SlottedInstance
         What the solvers and the verifier read.
+
+    Raises
+    ------
+    InputError
+        Field ``instance`` when it is neither; as `discretize` for a physical
+        instance that cannot be discretized.
     """
-    return discretize(instance) if isinstance(instance, PhysicalInstance) else instance
+    if isinstance(instance, PhysicalInstance):
+        return discretize(instance)
+    if not isinstance(instance, SlottedInstance):
+        raise InputError("instance", instance, "must be a SlottedInstance or a PhysicalInstance")
+    return instance

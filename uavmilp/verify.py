@@ -19,7 +19,9 @@ instance:
 * periodic mode: ``initial`` or ``successor`` is missing or not one per row,
   ``successor`` is not a permutation of the rows, an initial location is
   outside 0..N, an initial battery is not finite, a ``charge_done`` is
-  negative.
+  negative;
+* ``instance`` is no instance or ``schedule`` no `Schedule` (fields
+  ``instance``, ``schedule``). A physical instance is discretized first.
 
 A well-formed schedule is checked against every rule and each broken rule is a
 :class:`Violation` (the CLI's exit 1): ``start``, ``place``, ``coverage``,
@@ -40,9 +42,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .discretize import as_slotted
 from .energy import fits, tolerance
 from .errors import InputError
 from .instance import SlottedInstance
+from .physical import PhysicalInstance
 from .schedule import CHARGE, COVER, IDLE, MOVE, Schedule
 
 RULES = ("start", "place", "coverage", "end", "energy", "charging", "initial", "continuity", "drain")
@@ -97,13 +101,15 @@ class _Replay:
     owed: np.ndarray  # (M,) charge slots owed after the last slot
 
 
-def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
+def verify(instance: SlottedInstance | PhysicalInstance, schedule: Schedule) -> Report:
     """Check every rule of docs/formats.md for the instance's mode.
 
     Parameters
     ----------
     instance
-        The slotted instance the schedule is for.
+        The instance the schedule is for. A physical instance is discretized
+        first (`uavmilp.discretize.discretize`, as the CLI's ``verify`` does):
+        the schedule is checked against the slotted instance the methods solve.
     schedule
         The schedule, in the instance's mode.
 
@@ -115,8 +121,12 @@ def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
     Raises
     ------
     InputError
-        When the schedule is not well formed for the instance (module docstring).
+        When the schedule is not well formed for the instance (module
+        docstring), when ``instance`` is no instance (field ``instance``) or
+        ``schedule`` no `Schedule` (field ``schedule``), or when a physical
+        instance cannot be discretized.
     """
+    instance = as_slotted(instance)
     check_input(instance, schedule)
     out: list[Violation] = []
     periodic = instance.mode == "periodic"
@@ -151,9 +161,17 @@ def verify(instance: SlottedInstance, schedule: Schedule) -> Report:
 def check_input(instance: SlottedInstance, schedule: Schedule) -> None:
     """Raise :class:`InputError` naming the field when the schedule is not well
     formed for the instance (see the module docstring); return None otherwise."""
+    if not isinstance(instance, SlottedInstance):
+        raise InputError("instance", instance, "must be a SlottedInstance (or, for verify, a PhysicalInstance)")
+    if not isinstance(schedule, Schedule):
+        raise InputError("schedule", schedule, "must be a Schedule (schedule_from_dict reads the file's mapping)")
     n = instance.subareas
     if schedule.mode != instance.mode:
-        raise InputError("mode", schedule.mode, f"the instance {instance.name!r} is in {instance.mode} mode")
+        raise InputError(
+            "mode",
+            schedule.mode,
+            f"must be {instance.mode!r}: the instance {instance.name!r} is in {instance.mode} mode",
+        )
     if schedule.rows == 0:
         raise InputError("actions", [], "a schedule needs at least one row")
     if schedule.slots != instance.slots:
@@ -183,7 +201,7 @@ def _check_periodic_input(instance: SlottedInstance, schedule: Schedule) -> None
     m_rows, n = schedule.rows, instance.subareas
     states, succ = schedule.initial, schedule.successor
     if states is None or len(states) != m_rows:
-        raise InputError("initial", states, f"a periodic schedule needs one initial state per row ({m_rows})")
+        raise InputError("initial", states, f"must be one initial state per row ({m_rows}) in a periodic schedule")
     if succ is None or len(succ) != m_rows or sorted(succ) != list(range(m_rows)):
         raise InputError("successor", succ, f"must be a permutation of the row indices 0..{m_rows - 1}")
     for m, s in enumerate(states):
