@@ -151,6 +151,19 @@ def _parser() -> argparse.ArgumentParser:
         "--method", default="cle", choices=[m for m in METHODS if m != "milp"], help="method for --map (default: cle)"
     )
     pl.add_argument("--title", default=None, help="figure title (default: made from the input)")
+    pl.add_argument("--slots", metavar="A:B", help="schedule plot: only slots A to B-1 (A: and :B leave an end open)")
+    pl.add_argument(
+        "--uavs",
+        metavar="LIST",
+        help="schedule plot: only these UAV rows, numbered from 0 as the chart labels them (0,3,5-9)",
+    )
+    pl.add_argument(
+        "--max-segments",
+        type=int,
+        default=None,
+        metavar="N",
+        help="schedule plot: most bars to draw, about 30 us and 0.8 KB each (default: 1,000,000; docs/plotting.md)",
+    )
     _add_limit_options(pl)
     return p
 
@@ -400,6 +413,11 @@ def _plot(args: argparse.Namespace) -> int:
 
     plot.check_plot_path(args.output)
     check_writable(args.output, "--output")
+    window = {"--slots": args.slots, "--uavs": args.uavs, "--max-segments": args.max_segments}
+    if args.file.endswith(".csv") or args.map:
+        for flag, value in window.items():
+            if value is not None:
+                raise InputError(flag, value, "applies to a schedule plot (SCHEDULE --instance INSTANCE) only")
     if args.file.endswith(".csv"):
         from .report import read_results
 
@@ -419,7 +437,18 @@ def _plot(args: argparse.Namespace) -> int:
         if not args.instance:
             raise InputError("--instance", None, "a schedule plot needs the instance it belongs to")
         limits = _limits(args)
-        fig = plot.gantt(read_instance(args.instance, limits), read_schedule(args.file, limits), title=args.title)
+        instance, schedule = read_instance(args.instance, limits), read_schedule(args.file, limits)
+        slots = plot.parse_slots(args.slots) if args.slots is not None else None
+        uavs = plot.parse_uavs(args.uavs, schedule.rows) if args.uavs is not None else None
+        segments = plot.GANTT_MAX_SEGMENTS if args.max_segments is None else args.max_segments
+        guard = {"max_cells": limits.max_cells, "max_segments": segments}
+        try:
+            fig = plot.gantt(instance, schedule, title=args.title, slots=slots, uavs=uavs, **guard)
+        except InputError as e:  # the library names its parameters; the user typed options
+            flag = "--" + e.field.replace("_", "-")
+            if flag not in (*window, "--max-cells"):
+                raise
+            raise InputError(flag, window.get(flag) or e.value, e.why) from None
     plot.save_figure(fig, args.output)
     print(f"uavmilp: wrote {args.output}")
     return 0

@@ -18,7 +18,7 @@ import io
 import os
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Literal
@@ -597,11 +597,14 @@ def results_figure(df: pd.DataFrame, ax: Axes | None = None, *, title: str | Non
 
 # --------------------------------------------------------------------------- schedules
 
-GANTT_MAX_SEGMENTS = 500_000
+GANTT_MAX_SEGMENTS = 1_000_000
 """Most bars (runs of one action in one row) a Gantt chart draws. Measured on 2
-shared cores: about 20 µs and 0.6 KB per bar from drawing to a saved PNG, so
-the default is about 10 s and 300 MB (docs/plotting.md). Raise it with
-``gantt(..., max_segments=)`` or ``uavmilp plot --max-segments``."""
+shared cores: at most about 30 µs and 0.8 KB per bar from drawing to a saved
+PNG, PDF or SVG, so the default is at most about 30 s and 800 MB
+(docs/plotting.md). Raise it with ``gantt(..., max_segments=)`` or
+``uavmilp plot --max-segments``."""
+
+_SECONDS_PER_BAR, _BYTES_PER_BAR = 30e-6, 800  # the measurement above, for the refusal's estimate
 
 GANTT_MAX_CELLS = DEFAULT_LIMITS.max_cells
 """Most cells (UAV rows x slots) in a Gantt chart's window: the read guard's
@@ -773,7 +776,8 @@ def _guard_cells(win: _Window, max_cells: int) -> None:
 
 def _guard_segments(win: _Window, segments: int, max_segments: int) -> None:
     if segments > max_segments:
-        cost = f"{segments:,} bars (about {segments * 2e-5:,.0f} s and {segments * 600 / 1e6:,.0f} MB)"
+        seconds, mb = segments * _SECONDS_PER_BAR, segments * _BYTES_PER_BAR / 1e6
+        cost = f"{segments:,} bars (up to {seconds:,.0f} s and {mb:,.0f} MB)"
         raise _too_large(win, segments, cost, max_segments, "max_segments")
 
 
@@ -928,11 +932,22 @@ def _block_min(values: np.ndarray) -> tuple[np.ndarray, int, int]:
     return padded.reshape(nr, rs, nc, cs).min(axis=(1, 3)), rs, cs
 
 
+def _battery_until(inst: SlottedInstance, schedule: Schedule, stop: int) -> np.ndarray:
+    """The battery of every row in slots 0..stop-1 at least. A horizon schedule is replayed only
+    that far (and a charge time beyond, so that no end-of-horizon rule reaches the window): the
+    replay costs time per slot, and a window early in a long schedule need not pay for the rest."""
+    cut = max(stop + inst.charge_slots + 1, 3)
+    if inst.mode != "horizon" or cut >= schedule.slots:
+        return battery_after_slots(inst, schedule)
+    head = Schedule(schedule.kind[:, :cut], schedule.src[:, :cut], schedule.dst[:, :cut], schedule.instance, "horizon")
+    return battery_after_slots(replace(inst, horizon=cut - 1), head)
+
+
 def _draw_battery(
     axb: Axes, inst: SlottedInstance, schedule: Schedule, win: _Window, unit: str, slot_min: float | None
 ) -> None:
     """The battery at the end of each slot of the window, as a heatmap with a colour bar."""
-    battery = battery_after_slots(inst, schedule)[:, win.first : win.stop][win.rows]
+    battery = _battery_until(inst, schedule, win.stop)[:, win.first : win.stop][win.rows]
     shown, rs, cs = _block_min(battery)
     extent = (win.first, win.first + shown.shape[1] * cs, shown.shape[0] * rs - 0.5, -0.5)
     style: dict[str, Any] = {
