@@ -155,7 +155,7 @@ def test_gantt_on_the_paper_schedule(paper_spares):
     # One collection per kind (and one for the numbers), not one artist per bar.
     assert len(ax.collections) == 5 and not ax.patches and not ax.texts
     # One colour per subarea; the numbers on the bars name subareas 1..16, each on a bar of its subarea.
-    cover = [c for c in ax.collections if c.get_label() == "cover"][0]
+    cover = next(c for c in ax.collections if c.get_label() == "cover")
     assert len({tuple(f) for f in cover.get_facecolors()}) == phys.subareas
     numbers = cover_numbers(ax)
     assert {j for _, _, j in numbers} == set(range(1, phys.subareas + 1))
@@ -304,7 +304,8 @@ def test_the_size_guard_counts_bars_and_cells_before_drawing(paper_spares):
     with pytest.raises(InputError, match=f"would draw {n_bars:,} bars") as err:
         plot.gantt(phys, sched, max_segments=n_bars - 1)  # just past
     assert err.value.field == "slots"  # the window's longer side
-    assert f"the limit is {n_bars - 1:,} (max_segments)" in err.value.why and "Narrow the window to about" in str(err.value)
+    assert f"the limit is {n_bars - 1:,} (max_segments)" in err.value.why
+    assert "Narrow the window to about" in err.value.why
     with pytest.raises(InputError, match=f"would draw {cells - 19:,} cells") as err:
         plot.gantt(phys, sched, slots=(1, None), max_cells=cells - 20)
     assert err.value.field == "slots"
