@@ -962,7 +962,12 @@ def _draw_battery(
     _row_ticks(axb, win, every_row=False, nbins=6)
     axb.set_ylabel("UAV")
     axb.set_title("battery at the end of each slot", fontsize="medium", loc="left")
-    axb.xaxis.set_major_locator(MaxNLocator(integer=True))
+    # Slot 100012, not 12 + 1e5; as many ticks as such labels leave room for.
+    wide_pt = 0.62 * 10 * len(str(win.stop)) + 14
+    axb.xaxis.set_major_locator(
+        MaxNLocator(integer=True, nbins=int(np.clip(_slot_points(axb, win) * win.slots / wide_pt, 2, 10)))
+    )
+    axb.ticklabel_format(axis="x", style="plain", useOffset=False)
     axb.set_xlabel(f"slot ({slot_min:g} min each)" if slot_min is not None else "slot")
     # An inset beside the panel rather than space taken from it, so both panels keep one width.
     cax = axb.inset_axes((1.01, 0.0, 0.015, 1.0))
