@@ -202,6 +202,9 @@ def test_gantt_periodic_battery_starts_from_the_initial_states():
     # Each row ends with at least the battery its successor starts the next period with.
     for m, s in enumerate(sched.successor):
         assert battery[m, -1] >= sched.initial[s].battery - 1e-9
+    # A window of a periodic schedule shows the same battery (periodic rows are replayed whole).
+    window = plot.gantt(inst, sched, slots=(3, 11), uavs=[1, 2]).axes[1].get_images()[0].get_array()
+    assert np.array_equal(np.asarray(window), battery[[1, 2], 3:11])
 
 
 def test_gantt_rejects_a_schedule_of_another_instance(paper_spares):
@@ -388,6 +391,13 @@ def test_cli_window_errors_exit_2_and_write_nothing(schedule_file, tmp_path, cap
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+@pytest.mark.parametrize("ext", ["svg", "pdf"])
+def test_a_windowed_gantt_saves_as_vector_graphics(paper_spares, tmp_path, ext):
+    phys, sched = paper_spares
+    out = plot.save_figure(plot.gantt(phys, sched, slots=(40, 100), uavs=[0, 2, 11]), tmp_path / f"g.{ext}")
+    assert out.read_bytes().startswith(b"%PDF" if ext == "pdf" else b"<?xml")
 
 
 def test_cli_window_options_apply_to_schedule_plots_only(tmp_path, capsys):
