@@ -16,7 +16,6 @@ import pandas as pd
 import pytest
 
 from uavmilp import InputError, read_instance, uniform_instance, write_instance
-from uavmilp import sweep as sweep_mod
 from uavmilp.cli import main
 from uavmilp.provenance import _git_state, code_state, source_hash
 from uavmilp.result import BoundSource, Result, Status, Termination
@@ -24,13 +23,14 @@ from uavmilp.sweep import (
     COLUMNS,
     _exclusive,
     _line,
-    _pool,
+    _Pool,
     instance_hash,
     load_config,
     results_path,
     run_sweep,
     run_task,
 )
+from uavmilp.sweep import rows as sweep_rows
 
 ROOT = Path(__file__).resolve().parent.parent
 LINUX = sys.platform.startswith("linux")
@@ -112,6 +112,8 @@ def test_partial_last_line_is_cut_and_redone(tmp_path):
     assert run_sweep(sweep, progress=False) == 1
     again = rows(sweep.output)
     assert len(again) == TASKS and len({r["run_id"] for r in again}) == TASKS
+    (torn,) = tmp_path.glob("out.csv.torn-*")  # set aside, not dropped
+    assert torn.read_text() == lines[-1][:10]
 
 
 def test_header_cut_short_is_written_again(tmp_path):
@@ -292,32 +294,36 @@ def _open_files() -> list[str]:
     return out
 
 
+def _open_files_of_worker(_: object) -> list[str]:
+    return _open_files()
+
+
 @pytest.mark.skipif(not LINUX, reason="lists open files in /proc")
 def test_pool_workers_do_not_hold_the_lock(tmp_path):
     real = tmp_path / "out.csv"
     with _exclusive(real):
         assert str(real) + ".lock" in _open_files()  # the check below can see a lock
-        pool = _pool(1)
+        pool = _Pool(1, _open_files_of_worker)
         try:
-            seen = pool.submit(_open_files).result(timeout=120)
+            pool.submit("k", None)
+            key, kind, seen, _ = pool.next_done()
         finally:
-            pool.shutdown()
+            pool.close()
+    assert (key, kind) == ("k", "done"), seen
     assert seen and str(real) + ".lock" not in seen
 
 
 @pytest.mark.skipif(not LINUX, reason="finds the workers in /proc")
 def test_stopping_the_pool_kills_a_busy_worker():
-    from uavmilp.sweep import _stop
-
-    pool = _pool(1)
-    busy = pool.submit(time.sleep, 300)  # a long MILP, say
+    pool = _Pool(1, time.sleep)
+    pool.submit("long", 300)  # a long MILP, say
     workers: list[int] = []
     deadline = time.time() + 120
-    while time.time() < deadline and not (busy.running() and len(workers) == 1):
+    while time.time() < deadline and len(workers) != 1:
         time.sleep(0.02)
         workers = _pool_workers(os.getpid())
-    assert busy.running() and len(workers) == 1
-    _stop(pool)
+    assert workers == pool.pids()
+    pool.stop()
     deadline = time.time() + 30
     while time.time() < deadline and _alive(workers[0]):
         time.sleep(0.05)
@@ -506,25 +512,30 @@ def test_source_hash_follows_the_sources(tmp_path):
 # -- rows ---------------------------------------------------------------------------------
 
 
-def test_bound_source(tmp_path, monkeypatch):
+def test_bound_and_gap_are_the_results(tmp_path, monkeypatch):
+    """The row takes the bound, its source, the gap and `certified` from the Result, as they are."""
     sweep = load_config(write(tmp_path))
     task = next(t for t in sweep.tasks if t.method == "sm")
     row = run_task(task)
     assert row["bound_source"] == "combinatorial" and isinstance(row["bound"], int)
     cheap = row["bound"]
 
-    def fake(bound, source):
+    def fake(uavs, bound, source):
         res = Result(
-            task.instance.name, "milp", Status.OPTIMAL, Termination.OPTIMAL, cheap + 5,
+            task.instance.name, "milp", Status.FEASIBLE, Termination.TIME_LIMIT, uavs,
             task.instance.subareas, bound, BoundSource(source), 0.1, True,
         )  # fmt: skip
         return lambda *a: res
 
-    monkeypatch.setattr(sweep_mod, "_run_method", fake(cheap + 5, "lp"))
+    monkeypatch.setattr(sweep_rows, "_run_method", fake(cheap + 5, cheap + 5, "lp"))
     row = run_task(task)
-    assert (row["bound"], row["bound_source"], row["certified"], row["gap_abs"]) == (cheap + 5, "lp", True, 0)
-    monkeypatch.setattr(sweep_mod, "_run_method", fake(cheap - 1, "lp"))  # weaker than the cheap bound
-    assert (run_task(task)["bound"], run_task(task)["bound_source"]) == (cheap, "combinatorial")
+    assert (row["bound"], row["bound_source"], row["certified"], row["gap_abs"], row["gap_pct"]) == (
+        cheap + 5, "lp", True, 0, 0.0,
+    )  # fmt: skip
+    monkeypatch.setattr(sweep_rows, "_run_method", fake(cheap + 4, cheap - 1, "descent"))  # no recomputed bound
+    row = run_task(task)
+    assert (row["bound"], row["bound_source"], row["certified"], row["gap_abs"]) == (cheap - 1, "descent", False, 5)
+    assert row["gap_pct"] == round(100 * 5 / (cheap + 4), 3) and row["termination"] == "time_limit"
 
 
 def test_an_error_is_a_row_on_one_line(tmp_path, monkeypatch):
@@ -533,7 +544,7 @@ def test_an_error_is_a_row_on_one_line(tmp_path, monkeypatch):
     def boom(*args):
         raise RuntimeError("first\nsecond")
 
-    monkeypatch.setattr(sweep_mod, "_run_method", boom)
+    monkeypatch.setattr(sweep_rows, "_run_method", boom)
     row = run_task(sweep.tasks[0])
     assert row["status"] == "error" and row["verified"] is False
     assert _line(row).count("\n") == 1 and "RuntimeError: first / second" in _line(row)
