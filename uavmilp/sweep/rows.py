@@ -189,3 +189,16 @@ def markdown_table() -> str:
     for c in COLUMN_TABLE:
         lines.append(f"| `{c.name}` | {c.unit or '—'} | {c.source} | {c.meaning} |")
     return "\n".join(lines) + "\n"
+
+
+_BEGIN, _END = "<!-- results columns: begin (python -m uavmilp.sweep FILE) -->\n", "<!-- results columns: end -->"
+
+
+def write_docs_table(path: str) -> None:
+    """Put `markdown_table` between the markers of the docs file ``path`` (docs/benchmarking.md)."""
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    head, rest = text.split(_BEGIN, 1)
+    _, tail = rest.split(_END, 1)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(head + _BEGIN + markdown_table() + _END + tail)
