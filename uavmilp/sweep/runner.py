@@ -64,6 +64,12 @@ def _worker_init(parent: int) -> None:
         threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="uavmilp-parent-watch").start()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # A spawned child inherits the start method "spawn", under which every multiprocessing lock
+    # made here (Pyomo makes one when imported) is registered with the shared resource tracker;
+    # a worker killed on Ctrl-C never unregisters it and the tracker warns of a "leaked
+    # semaphore". This worker starts no processes: with "fork", a lock is unlinked when made.
+    if "fork" in multiprocessing.get_all_start_methods():
+        multiprocessing.set_start_method("fork", force=True)
     code_state()  # the code this worker imported, computed before any run
 
 
@@ -90,7 +96,10 @@ def _worker_main(conn: Connection, parent: int, run: Callable[[Any], Any]) -> No
             out = ("interrupted", None)
         except Exception as exc:  # run_task never raises; another run function might
             out = ("failed", f"{type(exc).__name__}: {exc}")
-        conn.send(out)
+        try:
+            conn.send(out)
+        except OSError:  # the sweep has gone (it was interrupted): nothing to say to anyone
+            return
 
 
 def death(exitcode: int | None) -> str:
@@ -166,21 +175,27 @@ class _Pool:
             raise LookupError("no run is in progress")
         ready = set(wait([w.conn for w in self._busy] + [w.proc.sentinel for w in self._busy]))
         w = next(w for w in self._busy if w.conn in ready or w.proc.sentinel in ready)
-        self._busy.remove(w)
         seconds = time.monotonic() - w.since
         try:
             kind, value = w.conn.recv() if w.conn.poll() else (None, None)
         except (EOFError, OSError):
             kind, value = None, None
+        self._busy.remove(w)  # only now: an interrupt before this still finds the worker to kill
         if kind is None or not w.proc.is_alive():
-            w.proc.join(5.0)
-            w.conn.close()
+            self._reap(w)
             if kind is None:
                 kind, value = "died", death(w.proc.exitcode)
         else:
             self._idle.append(w)
         self._dispatch()
         return w.key, kind, value, seconds
+
+    @staticmethod
+    def _reap(w: _Worker) -> None:
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            w.proc.kill()
+        w.proc.join(10.0)
+        w.conn.close()
 
     def close(self) -> None:
         """Let idle workers end, then stop (every run is done)."""
@@ -195,12 +210,11 @@ class _Pool:
         """Kill every worker at once (an interrupt must not wait for a long MILP) and reap them."""
         self._queue.clear()
         workers, self._idle, self._busy = self._idle + self._busy, [], []
-        for w in workers:
+        for w in workers:  # all the signals first, then the waits: they die together
             with contextlib.suppress(OSError, ValueError, AttributeError):
                 w.proc.kill()
         for w in workers:
-            w.proc.join(10.0)
-            w.conn.close()
+            self._reap(w)
 
     def pids(self) -> list[int]:
         """The worker processes' ids."""

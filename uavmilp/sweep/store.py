@@ -258,6 +258,8 @@ def _write_whole(fd: int, data: bytes) -> None:
             view = view[n:]
         os.fsync(fd)
     except BaseException as exc:  # an OSError, or an interrupt between two writes
+        if not view and not isinstance(exc, OSError):
+            raise  # every byte is written: the row is whole, keep it
         rolled_back = True
         try:
             os.ftruncate(fd, size)
@@ -268,17 +270,33 @@ def _write_whole(fd: int, data: bytes) -> None:
         raise
 
 
+_HELD = (signal.SIGINT, signal.SIGTERM)
+
+
 @contextlib.contextmanager
 def _signals_held() -> Iterator[None]:
-    """SIGINT and SIGTERM wait while a row is written (they come right after it)."""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+    """SIGINT and SIGTERM wait while a row is written, and come right after it.
+
+    Python runs signal handlers in the main thread between two bytecodes, so
+    a handler that only notes the signal keeps the write whole; the signal is
+    raised again, to the handler it was meant for, once the row is written.
+    """
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    caught: list[int] = []
+    old = {s: signal.getsignal(s) for s in _HELD}
+    for s, handler in old.items():
+        if handler is not None:  # None: a handler not installed from Python; leave it
+            signal.signal(s, lambda signum, frame: caught.append(signum))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for s, handler in old.items():
+            if handler is not None:
+                signal.signal(s, handler)
+        if caught:
+            signal.raise_signal(caught[0])
 
 
 class Appender:
