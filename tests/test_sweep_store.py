@@ -292,3 +292,16 @@ def test_fifos_are_refused_before_they_are_opened(tmp_path):
     for cfg, field in ((tmp_path / "sweep.toml", "output"), (tmp_path / "config.toml", "config")):
         done = subprocess.run([*py, str(cfg)], cwd=ROOT, capture_output=True, text=True, timeout=120)
         assert done.returncode == 2 and f"error: {field}: is not a regular file (a FIFO)" in done.stderr
+
+
+def test_error_and_interrupted_rows_are_made_again(tmp_path):
+    sweep = sweep_of(tmp_path)
+    run_sweep(sweep, progress=False)
+    with sweep.output.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    rows[0]["status"], rows[1]["status"] = "error", "interrupted"  # the latter: a Status of the solve layer
+    with sweep.output.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+    assert run_sweep(sweep, progress=False) == 2

@@ -30,7 +30,7 @@ from typing import Any
 from ..provenance import code_state
 from .config import Sweep
 from .identity import Task
-from .rows import error_result, make_row, run_task
+from .rows import columns, error_result, make_row, run_task
 from .store import Appender, done_ids, exclusive, make_parent, move_aside, note, read_results_file, results_path
 
 Run = Callable[[Task], dict[str, Any]]
@@ -381,8 +381,6 @@ def _run_locked(sweep: Sweep, real: Path, workers: int, dask_scheduler: str | No
 
 
 def _warn_about_columns(real: Path, header: tuple[str, ...], malformed: int) -> None:
-    from .rows import columns
-
     lacking = [c for c in columns() if c not in header]
     if lacking:
         note(f"{real} has no column {', '.join(lacking)}: new rows leave it out (--fresh starts a file with it)")

@@ -216,12 +216,16 @@ def _set_aside(path: Path, cut: int, torn: bytes) -> None:
     )
 
 
+RETRIED = ("error", "interrupted")
+"""Statuses a resume makes again: a failed run, and one stopped before its end."""
+
+
 def done_ids(stored: Stored | None, state: str) -> set[str]:
-    """Runs whose latest row was made by this code state and did not end in error."""
+    """Runs whose latest row was made by this code state and did not end in error (or an interrupt)."""
     if stored is None:
         return set()
     latest = {r["run_id"]: r for r in stored.rows if r["run_id"]}
-    return {rid for rid, r in latest.items() if r["code_state"] == state and r["status"] != "error"}
+    return {rid for rid, r in latest.items() if r["code_state"] == state and r["status"] not in RETRIED}
 
 
 def move_aside(path: Path) -> Path | None:
