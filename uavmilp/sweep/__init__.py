@@ -23,11 +23,14 @@ from __future__ import annotations
 
 from .config import Sweep, load_config, make_instance
 from .identity import Task, canonical_instance, family_of, instance_hash
-from .identity import run_id as _run_id
+from .identity import run_id as _run_id  # noqa: F401  (the name the single module had)
 from .rows import COLUMN_TABLE, COLUMNS, Column, columns, make_row, markdown_table, run_task
-from .runner import _Pool, _worker_init, death, run_sweep
-from .store import REQUIRED, _line, read_results_file, regular_file, results_path
-from .store import exclusive as _exclusive
+from .runner import _Pool as _Pool
+from .runner import _worker_init as _worker_init
+from .runner import death, run_sweep
+from .store import REQUIRED, read_results_file, regular_file, results_path
+from .store import _line as _line
+from .store import exclusive as _exclusive  # noqa: F401  (the name the single module had)
 
 __all__ = [
     "COLUMNS",
@@ -51,5 +54,3 @@ __all__ = [
     "run_sweep",
     "run_task",
 ]
-# Private names kept for the tests and scripts that used them from the single module.
-_PRIVATE = (_Pool, _worker_init, _line, _exclusive, _run_id)
