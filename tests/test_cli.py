@@ -117,3 +117,87 @@ def test_plot_and_generate_cli(tmp_path, capsys, paper_path):
     assert main(["generate", "table2", "--rows", "2", "--cols", "2", "-o", str(phys)]) == 0
     assert read_instance(phys).subareas == 4
     assert "wrote" in capsys.readouterr().out
+
+
+# -- a CLI that starts at once, survives a closed pipe and a Ctrl-C (issue 16, items 2, 4, 5) -------------
+
+_LIGHT = """
+import contextlib, io, sys
+from uavmilp.cli import main
+root, out = sys.argv[1], sys.argv[2]
+inst = root + "/instances/bench/grid-2x2-T24.json"
+paper = root + "/instances/paper-4x4.json"
+runs = [
+    ["--help"], ["solve", "--help"], ["show", inst], ["show", paper], ["discretize", paper, "-o", out + "/d.json"],
+    ["generate", "grid", "-o", out + "/g.json"], ["report", root + "/benchmarks/results/bench.csv"],
+    ["solve", inst, "--method", "sm", "--schedule-out", out + "/s.json"], ["verify", inst, out + "/s.json"],
+    ["solve", paper, "--method", "cle"], ["solve", inst, "--method", "spares"],
+    ["solve", inst, "--method", "cycles-opt"],
+]
+for argv in runs:
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        try:
+            main(argv)
+        except SystemExit:
+            pass
+print(",".join(sorted(m for m in ("pyomo", "highspy") if m in sys.modules)) or "none")
+"""
+
+
+def test_light_commands_and_heuristics_never_import_a_solver(tmp_path):
+    import subprocess
+    import sys
+
+    from .conftest import ROOT
+
+    out = subprocess.run([sys.executable, "-c", _LIGHT, str(ROOT), str(tmp_path)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "none"
+
+
+def test_a_closed_pipe_exits_quietly(tmp_path):
+    import subprocess
+    import sys
+
+    from .conftest import ROOT
+
+    inst = ROOT / "instances" / "paper-4x4.json"
+    code = "from uavmilp.cli import console_main; console_main()"
+    argv = ["solve", str(inst), "--method", "cle"]
+    proc = subprocess.Popen([sys.executable, "-c", code, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None
+    proc.stdout.close()  # what `| head` does once it has read its lines: before uavmilp prints
+    _, err = proc.communicate(timeout=60)
+    assert b"Traceback" not in err and b"internal error" not in err and b"BrokenPipe" not in err, err
+    assert proc.returncode == 141
+
+
+def test_sigint_ends_a_milp_solve_with_status_interrupted_and_exit_130(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from uavmilp.generate import Energies, generate
+    from uavmilp.io import write_instance
+
+    inst = tmp_path / "line6.json"
+    write_instance(inst, generate("line", n=6, horizon=36, energies=Energies()))
+    out = tmp_path / "s.json"
+    code = "import sys; from uavmilp.cli import console_main; console_main()"
+    argv = ["solve", str(inst), "--method", "milp", "--force-solve", "--threads", "1", "--json"]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, *argv, "--schedule-out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(6.0)  # past the imports, the warm start and the LP: HiGHS is searching
+    t0 = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=30)
+    assert time.perf_counter() - t0 < 5.0
+    assert proc.returncode == 130, stderr
+    result = json.loads(stdout)
+    assert result["status"] == "interrupted" and result["verified"] and result["bound"] >= 11
+    assert read_schedule(out).fleet == result["uavs"]  # written whole

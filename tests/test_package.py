@@ -136,13 +136,23 @@ def test_importing_data_types_loads_no_solver_and_no_matplotlib():
     assert out.stdout.strip() == "[]"
 
 
-def test_a_new_heuristic_is_one_registry_entry(monkeypatch, capsys):
+def test_a_new_heuristic_with_its_own_statistics_is_one_registry_entry(monkeypatch, capsys):
+    """Its statistics class lives with it: result.py lists no method."""
     from uavmilp import cli, solving
     from uavmilp.heuristics import HEURISTICS, HeuristicRun
-    from uavmilp.result import SparesStats
+
+    class EveryoneStats:
+        def to_dict(self, subareas):
+            return {"everyone_rows": subareas * 2}
+
+        def summary_rows(self, subareas):
+            return [("everyone's rows", subareas * 2)]
+
+        def summary_tail(self):
+            return ["(a table of everyone)"]
 
     class Everyone:
-        """Test heuristic: the spares schedule under another name."""
+        """Test heuristic: the spares schedule under another name, with statistics of its own."""
 
         name = "everyone"
         summary = "test only"
@@ -150,12 +160,14 @@ def test_a_new_heuristic_is_one_registry_entry(monkeypatch, capsys):
 
         def run(self, instance, slotted=None):
             out = HEURISTICS["spares"].run(instance, slotted)
-            return HeuristicRun(out.schedule, SparesStats(0, 0))
+            return HeuristicRun(out.schedule, EveryoneStats())
 
     monkeypatch.setitem(HEURISTICS, "everyone", Everyone())
     inst = uniform_instance(2, 8, 5, 1, 1, 1)
     r = uavmilp.solve(inst, "everyone")
     assert r.verified and r.method == "everyone"
+    assert r.to_dict()["everyone_rows"] == 4
+    assert "everyone's rows" in r.summary() and r.summary().endswith("(a table of everyone)")
     assert "everyone" in [h.name for h in solving.warm_start_candidates(inst)]
     assert cli.main(["solve", "--help"]) == 0
     assert "everyone" in capsys.readouterr().out

@@ -6,8 +6,19 @@ import json
 
 import pytest
 
-from uavmilp import InputError, MilpParams, SlottedInstance, schedule_from_dict, solve, uniform_instance, verify
+from uavmilp import (
+    InputError,
+    MilpParams,
+    SlottedInstance,
+    read_instance,
+    schedule_from_dict,
+    solve,
+    uniform_instance,
+    verify,
+)
 from uavmilp.solving import methods
+
+from .conftest import ROOT
 
 METHODS = methods()
 
@@ -89,3 +100,79 @@ def test_result_json_has_the_spec_keys():
     for key in ("instance", "method", "status", "uavs", "additional_uavs", "bound", "gap", "time_s", "verified"):
         assert key in d
     assert d["cycles"] and d["paper_uavs"] >= 2 and d["termination"] == "completed"
+
+
+# -- run control: Ctrl-C, time limits (issue 16, items 2 and 3) ------------------------------------------
+
+
+def _line6():
+    from uavmilp.generate import Energies, generate
+
+    return generate("line", n=6, horizon=36, energies=Energies())  # open by one UAV for minutes: [11, 12]
+
+
+def test_ctrl_c_in_the_middle_of_highs_ends_the_solve_as_interrupted_with_the_best_so_far():
+    import _thread
+    import threading
+    import time
+
+    from uavmilp import Interrupted
+
+    timer = threading.Timer(4.0, _thread.interrupt_main)  # a Ctrl-C, 4 s into the solve (HiGHS is searching)
+    timer.start()
+    t0 = time.perf_counter()
+    with pytest.raises(Interrupted) as caught:
+        solve(_line6(), "milp", MilpParams(force=True, threads=1))
+    took = time.perf_counter() - t0
+    timer.join()
+    r = caught.value.result
+    assert r.status == "interrupted" and r.termination == "interrupted"
+    assert r.verified and r.uavs is not None and r.uavs >= 12 and verify(_line6(), r.schedule).ok
+    assert r.bound is not None and 11 <= r.bound <= r.uavs
+    assert took < 4.0 + 4.0  # stopped within seconds, not when HiGHS chose to return
+    again = solve(uniform_instance(2, 8, 5, 1, 1, 1), "milp", MilpParams(force=True))  # HiGHS works again
+    assert again.status == "optimal"
+
+
+def test_the_time_limit_holds_on_the_two_sided_path():
+    import time
+
+    inst = read_instance(ROOT / "instances" / "paper-4x4.json")  # physical: about 1.2 M arcs at step 30
+    t0 = time.perf_counter()
+    r = solve(inst, "milp", MilpParams(resolution=30.0, force=True, time_limit_s=6.0))
+    took = time.perf_counter() - t0
+    assert took < 6.0 + 2.0 and r.time_s < 6.0 + 2.0
+    assert r.verified and r.bound is not None and r.bound <= r.uavs
+
+
+def test_warm_start_heuristics_that_would_eat_the_time_limit_are_skipped():
+    from uavmilp.generate import Energies, generate
+
+    inst = generate("line", n=2, horizon=150_000, energies=Energies())  # each heuristic: many seconds
+    r = solve(inst, "milp", MilpParams(time_limit_s=1.0))
+    assert r.time_s < 1.0 + 2.0
+    assert r.status in ("no_solution", "feasible", "optimal")
+
+
+def test_two_solves_in_two_threads_both_finish_within_their_limits_verified():
+    """No process-wide state in a solve: HiGHS's threads and output are per run, the clocks per call."""
+    import threading
+
+    from uavmilp.generate import Energies, generate
+
+    insts = [generate("line", n=5, horizon=30, energies=Energies()), generate("grid", rows=2, cols=2, horizon=30)]
+    params = [MilpParams(force=True, threads=1, time_limit_s=20.0), MilpParams(force=True, threads=2, time_limit_s=20.0)]
+    out: dict[int, object] = {}
+
+    def go(k: int) -> None:
+        out[k] = solve(insts[k], "milp", params[k])
+
+    workers = [threading.Thread(target=go, args=(k,)) for k in range(2)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join(60)
+    assert set(out) == {0, 1}
+    for k, r in out.items():
+        assert r.verified and verify(insts[k], r.schedule).ok and r.time_s < 20.0 + 2.0
+        assert r.bound is not None and r.bound <= r.uavs

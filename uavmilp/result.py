@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 from .schedule import Schedule
 from .verify import Report
@@ -55,6 +55,24 @@ class Termination(enum.StrEnum):
     TOO_LARGE = "too_large"  # the model would not fit the memory budget
     UNSUPPORTED = "unsupported"  # the method cannot handle this instance
     SOLVER_ERROR = "solver_error"
+
+
+WHY: dict[Termination, str] = {
+    Termination.COMPLETED: "the heuristic ran to its end",
+    Termination.BOUND_MET: "a verified schedule meets a proven lower bound, so no search was needed",
+    Termination.OPTIMAL: "the search ended with a proof",
+    Termination.INFEASIBLE: "it is proven that no schedule exists",
+    Termination.CUTOFF: "it is proven that no better schedule exists",
+    Termination.GAP_LIMIT: "HiGHS stopped at the requested gap",
+    Termination.TIME_LIMIT: "the time limit was reached",
+    Termination.ITERATION_LIMIT: "the solver reached an iteration limit",
+    Termination.INTERRUPTED: "the run was interrupted (Ctrl-C or SIGTERM)",
+    Termination.MEMORY_LIMIT: "the solver ran out of memory",
+    Termination.TOO_LARGE: "the model would not fit the memory limit",
+    Termination.UNSUPPORTED: "the method cannot handle this instance",
+    Termination.SOLVER_ERROR: "the solver failed",
+}
+"""Why a run stopped, as the end of a sentence (the status line of ``uavmilp solve``)."""
 
 
 class BoundSource(enum.StrEnum):
@@ -135,6 +153,17 @@ class CycleStats:
             out["notes"] = list(self.notes)
         return out
 
+    def summary_rows(self, subareas: int) -> list[tuple[str, Any]]:
+        rows: list[tuple[str, Any]] = []
+        if self.paper_uavs is not None:
+            rows.append(("paper's count N + Σk", f"{self.paper_uavs}   (Theorem 2, not a verified schedule)"))
+        if self.optimal_among is not None:
+            rows.append(("optimal among", self.optimal_among))
+        return rows + [("note", n) for n in self.notes]
+
+    def summary_tail(self) -> list[str]:
+        return ["", _cycle_table(self)] if self.cycles else []
+
 
 @dataclass(frozen=True)
 class SparesStats:
@@ -146,6 +175,12 @@ class SparesStats:
 
     def to_dict(self, subareas: int) -> dict[str, Any]:
         return {"predicted_uavs": self.predicted_uavs, "max_dwell_slots": self.max_dwell_slots}
+
+    def summary_rows(self, subareas: int) -> list[tuple[str, Any]]:
+        return [("longest direct sortie", f"{self.max_dwell_slots} cover slots")]
+
+    def summary_tail(self) -> list[str]:
+        return []
 
 
 @dataclass(frozen=True)
@@ -199,8 +234,63 @@ class MilpStats:
             out["notes"] = list(self.notes)
         return out
 
+    def summary_rows(self, subareas: int) -> list[tuple[str, Any]]:
+        rows: list[tuple[str, Any]] = [("formulation", self.formulation)]
+        if self.resolution is not None:
+            how = " (chosen automatically: the exact network does not fit)" if self.resolution_auto else ""
+            rows.append(("energy resolution", f"{self.resolution:.6g}{how}"))
+            low = "-" if self.relaxed_bound is None else self.relaxed_bound
+            high = "-" if self.conservative_uavs is None else self.conservative_uavs
+            rows.append(("two-sided discretisation", f"relaxed model bound {low}, conservative model fleet {high}"))
+        if self.variables is not None:
+            rows.append(("model size", f"{self.variables} variables, {self.constraints} constraints"))
+        if self.warm_start_method is not None:
+            accepted = {True: "accepted by HiGHS", False: "not accepted by HiGHS", None: "not handed over"}
+            start = f"{self.warm_start_method}, {self.warm_start_uavs} UAVs ({accepted[self.warm_start_accepted]})"
+            rows.append(("warm start", start))
+        if self.lp_bound is not None:
+            of = f"   (the LP of {self.lp_model})" if self.lp_model else ""
+            rows.append(("LP bound (rounded up)", f"{self.lp_bound}{of}"))
+        if self.descent:
+            steps = "; ".join(f"at most {k} UAVs: {o.replace('_', ' ')}" for k, o in self.descent)
+            rows.append(("descent", steps))
+        phases = [
+            (name, value)
+            for name, value in (
+                ("network", self.network_s),
+                ("build", self.build_s),
+                ("hand-off", self.handoff_s),
+                ("LP", self.lp_s),
+                ("search", self.search_s),
+            )
+            if value is not None
+        ]
+        if phases:
+            rows.append(("phase times", ", ".join(f"{n} {v:.2f} s" for n, v in phases)))
+        return rows + [("note", n) for n in self.notes]
 
-Stats = CycleStats | SparesStats | MilpStats
+    def summary_tail(self) -> list[str]:
+        return []
+
+
+@runtime_checkable
+class Stats(Protocol):
+    """What a method's statistics give a Result: its JSON keys and its summary lines.
+
+    A heuristic or formulation with statistics of its own defines a class
+    with these methods in its own module; nothing here lists the methods."""
+
+    def to_dict(self, subareas: int) -> dict[str, Any]:
+        """Keys added to ``Result.to_dict()``."""
+        ...
+
+    def summary_rows(self, subareas: int) -> list[tuple[str, Any]]:
+        """(label, value) rows of ``Result.summary()``."""
+        ...
+
+    def summary_tail(self) -> list[str]:
+        """Lines printed after the rows (a table), or none."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -307,7 +397,7 @@ class Result:
         rows: list[tuple[str, Any]] = [
             ("instance", self.instance),
             ("method", self.method),
-            ("status", f"{self.status} ({self.termination.value.replace('_', ' ')})"),
+            ("status", self.status_line()),
         ]
         if self.message:
             rows.append(("message", self.message))
@@ -318,17 +408,24 @@ class Result:
         source = f" ({self.bound_source})" if self.bound_source is not None else ""
         rows.append(("proven lower bound", f"{self.bound if self.bound is not None else '-'}{source}"))
         if self.continuous_bound is not None:
-            rows.append(("continuous-time bound", f"{self.continuous_bound}   (the paper's model in minutes)"))
+            rows.append(
+                (
+                    "continuous-time bound",
+                    f"{self.continuous_bound}   (the paper's model in minutes, where every hop takes one full slot: "
+                    "its assumption 4)",
+                )
+            )
         gap = self.gap
         rows.append(("gap (UAVs - bound) / UAVs", "-" if gap is None else f"{100 * gap:.1f} %"))
         if self.certified:
             rows.append(("certified optimal", "yes, in the slotted model: the verified fleet equals the proven bound"))
-        rows += _stats_rows(self.stats, self.subareas)
+        if self.stats is not None:
+            rows += self.stats.summary_rows(self.subareas)
         rows.append(("time", f"{self.time_s:.3f} s"))
         width = max(len(k) for k, _ in rows)
         lines = [f"{k:<{width}}  {v}" for k, v in rows]
-        if isinstance(self.stats, CycleStats) and self.stats.cycles:
-            lines += ["", _cycle_table(self.stats)]
+        if self.stats is not None:
+            lines += self.stats.summary_tail()
         if self.report is not None and not self.report.ok:
             lines += ["", "verifier violations:"] + [f"  {v}" for v in self.report.violations[:20]]
         return "\n".join(lines)
@@ -336,55 +433,16 @@ class Result:
     def __str__(self) -> str:
         return self.summary()
 
-
-def _stats_rows(stats: Stats | None, subareas: int) -> list[tuple[str, Any]]:
-    if isinstance(stats, CycleStats):
-        rows: list[tuple[str, Any]] = []
-        if stats.paper_uavs is not None:
-            rows.append(("paper's count N + Σk", f"{stats.paper_uavs}   (Theorem 2, not a verified schedule)"))
-        if stats.optimal_among is not None:
-            rows.append(("optimal among", stats.optimal_among))
-        return rows + [("note", n) for n in stats.notes]
-    if isinstance(stats, SparesStats):
-        return [("longest direct sortie", f"{stats.max_dwell_slots} cover slots")]
-    if isinstance(stats, MilpStats):
-        rows = [("formulation", stats.formulation)]
-        if stats.resolution is not None:
-            how = " (chosen automatically: the exact network does not fit)" if stats.resolution_auto else ""
-            rows.append(("energy resolution", f"{stats.resolution:.6g}{how}"))
-            low = "-" if stats.relaxed_bound is None else stats.relaxed_bound
-            high = "-" if stats.conservative_uavs is None else stats.conservative_uavs
-            rows.append(("two-sided discretisation", f"relaxed model bound {low}, conservative model fleet {high}"))
-        if stats.variables is not None:
-            rows.append(("model size", f"{stats.variables} variables, {stats.constraints} constraints"))
-        if stats.warm_start_method is not None:
-            accepted = {True: "accepted by HiGHS", False: "not accepted by HiGHS", None: "not handed over"}
-            rows.append(
-                (
-                    "warm start",
-                    f"{stats.warm_start_method}, {stats.warm_start_uavs} UAVs ({accepted[stats.warm_start_accepted]})",
-                )
-            )
-        if stats.lp_bound is not None:
-            rows.append(("LP bound (rounded up)", stats.lp_bound))
-        if stats.descent:
-            steps = ", ".join(f"{k}: {o.replace('_', ' ')}" for k, o in stats.descent)
-            rows.append(("descent (fleet: outcome)", steps))
-        phases = [
-            (name, value)
-            for name, value in (
-                ("network", stats.network_s),
-                ("build", stats.build_s),
-                ("hand-off", stats.handoff_s),
-                ("LP", stats.lp_s),
-                ("search", stats.search_s),
-            )
-            if value is not None
-        ]
-        if phases:
-            rows.append(("phase times", ", ".join(f"{n} {v:.2f} s" for n, v in phases)))
-        return rows + [("note", n) for n in stats.notes]
-    return []
+    def status_line(self) -> str:
+        """The status and why the run stopped, as one sentence."""
+        why = WHY[self.termination]
+        if self.status == Status.OPTIMAL and self.termination not in (Termination.OPTIMAL, Termination.BOUND_MET):
+            return f"optimal: the verified schedule meets the proven bound (the search itself stopped: {why})"
+        if self.status == Status.INFEASIBLE:
+            return "infeasible: it is proven that no schedule exists"
+        if self.status == Status.ERROR and self.termination == Termination.COMPLETED:
+            return "error: the verifier rejects the schedule the method made"
+        return f"{self.status}: {why}"
 
 
 def _cycle_table(stats: CycleStats) -> str:

@@ -3,15 +3,27 @@ forms and the heuristics; statuses, limits and failures of the solve steps."""
 
 from __future__ import annotations
 
+import math
+import os
 import re
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from uavmilp import MilpParams, SlottedInstance, read_instance, solve, solve_milp, uniform_instance, verify
+from uavmilp import (
+    InputError,
+    MilpParams,
+    SlottedInstance,
+    read_instance,
+    solve,
+    solve_milp,
+    uniform_instance,
+    verify,
+)
 from uavmilp.milp import paper
 
+from ..conftest import ROOT
 from ..exhaustive import closed_form_single_subarea, min_fleet
 from ..strategies import tiny_instances
 
@@ -280,3 +292,57 @@ def test_auto_resolution_when_the_exact_network_does_not_fit():
     # The message says what the network needs: at least the arcs that did not fit, in GB too.
     need = int(re.search(r"needs at least about ([\d,]+) arcs", off.message).group(1).replace(",", ""))
     assert need > arcs and f"{need * BYTES_PER_ARC / 1e9:.3g} GB" in off.message
+
+
+# -- no certificate from a gap tolerance (issue 16, item 1) ---------------------------------------------
+
+
+@pytest.mark.parametrize("search", ["descent", "min-fleet"])
+def test_a_gap_tolerance_never_certifies(search):
+    """line-6-T36: the LP bound is 11, the warm start 12, a gap of 20 % lets HiGHS stop at once and say
+    "Optimal". Only the rounded-up dual bound is a bound: 12 is not proven."""
+    from uavmilp.generate import Energies, generate
+
+    inst = generate("line", n=6, horizon=36, energies=Energies())
+    r = solve_milp(inst, MilpParams(gap=0.2, search=search, time_limit_s=15.0, threads=1))
+    assert r.bound is not None and r.bound <= 12
+    if r.status == "optimal":  # only if the proof is real (it takes HiGHS minutes)
+        assert r.bound == r.uavs and r.stats.dual_bound is not None and math.ceil(r.stats.dual_bound - 1e-6) >= 12
+    else:
+        assert r.status == "feasible" and not r.certified and r.bound == 11
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize("search", ["descent", "min-fleet"])
+def test_the_issue_instance_with_a_gap_is_not_certified(search, formulation):
+    """The instance the false certificate was found on (optimum 14)."""
+    from uavmilp.generate import Energies, generate
+
+    inst = generate("random", n=8, seed=3, horizon=40, energies=Energies())
+    r = solve_milp(inst, MilpParams(gap=0.2, search=search, formulation=formulation, time_limit_s=60.0))
+    assert r.bound is not None and r.bound <= 14
+    assert not r.certified or r.uavs == 14
+
+
+def test_a_coarse_resolution_never_gives_a_schedule_the_verifier_rejects():
+    """--resolution 1e15 made every energy round to zero units in the conservative model."""
+    r = solve_milp(read_instance(ROOT / "instances" / "bench" / "grid-2x2-T24.json"), MilpParams(resolution=1e15))
+    assert r.status != "error" and (r.uavs is None or r.verified)
+
+
+def test_threads_are_bounded():
+    with pytest.raises(InputError, match="threads"):
+        MilpParams(threads=1_000_000)
+    from uavmilp.milp.solve import highs_options
+
+    assert highs_options(MilpParams(threads=200)) == (("threads", min(200, os.cpu_count() or 1)),)
+
+
+def test_a_tolerance_passed_through_to_highs_proves_nothing():
+    inst = uniform_instance(3, 12, 6, 1, 1, 1)
+    options = (("mip_feasibility_tolerance", 1e-10),)
+    r = solve_milp(inst, MilpParams(force=True, highs_options=options, time_limit_s=20.0))
+    assert r.bound_source in ("combinatorial", None) and r.bound <= r.uavs
+    with pytest.raises(InputError, match="no_such_option"):
+        solve_milp(inst, MilpParams(force=True, highs_options=(("no_such_option", 1),)))

@@ -13,7 +13,7 @@ from typing import Protocol, runtime_checkable
 
 from ..instance import SlottedInstance
 from ..physical import PhysicalInstance
-from ..result import CycleStats, SparesStats
+from ..result import Stats
 from ..schedule import Schedule
 
 AnyInstance = SlottedInstance | PhysicalInstance
@@ -30,7 +30,7 @@ class HeuristicRun:
     """A heuristic's output: the schedule and the method's statistics."""
 
     schedule: Schedule
-    stats: CycleStats | SparesStats
+    stats: Stats
 
 
 @runtime_checkable

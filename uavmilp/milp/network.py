@@ -88,7 +88,9 @@ class EnergyModel:
 
     @staticmethod
     def _up(units: np.ndarray) -> np.ndarray:
-        return np.ceil(units - _SNAP * np.maximum(1.0, units))
+        # A positive energy costs at least one unit: snapping must not make it free at a coarse step.
+        up = np.ceil(units - _SNAP * np.maximum(1.0, units))
+        return np.where(units > 0, np.maximum(up, 1.0), up)
 
     @staticmethod
     def _down(units: np.ndarray) -> np.ndarray:
@@ -217,10 +219,12 @@ def build_network(
     for t in range(t_end + 1):
         nxt: dict[State, int] = {}
         cover_ok = 1 <= t <= t_end - 1
-        for s, si in layers[t].items():
+        for count, (s, si) in enumerate(layers[t].items()):
             for kind_, a, b, s2 in _actions(instance, en, s, cover_ok, home_only=t == t_end):
                 hi = nxt.setdefault(s2, len(nxt))
                 arcs.append((t, si, kind_, a, b, hi))
+            if tick is not None and count % 4096 == 4095:  # a layer can hold a million states: look at the clock
+                tick(f"slot {t + 1} of {t_end + 1}: {len(arcs)} arcs")
             if len(arcs) > max_arcs:
                 # Layers grow with t before they level off, so this extrapolation errs low.
                 estimate = len(arcs) * (t_end + 1) // (t + 1)
@@ -240,7 +244,9 @@ def build_network(
             if arc[5] in alive[t + 1]:
                 alive[t].add(arc[1])
                 kept.append(arc)
-    return _assemble(instance, en, layers, kept, periodic=False)
+        if tick is not None:
+            tick(f"pruning slot {t} of {t_end}")
+    return _assemble(instance, en, layers, kept, periodic=False, tick=tick)
 
 
 def _periodic(
@@ -276,7 +282,7 @@ def _periodic(
     trans = [tr for tr in trans if tr[0] in good and tr[4] in good]
     layers = [index for _ in range(period + 1)]
     arcs = [(t, si, k, a, b, hi) for t in range(period) for si, k, a, b, hi in trans]
-    return _assemble(instance, en, layers, arcs, periodic=True)
+    return _assemble(instance, en, layers, arcs, periodic=True, tick=tick)
 
 
 def closure_transitions(
@@ -324,6 +330,7 @@ def _assemble(
     layers: list[dict[State, int]],
     arcs: list[tuple[int, int, int, int, int, int]],
     periodic: bool,
+    tick: Tick | None = None,
 ) -> Network:
     """Number the nodes that arcs touch and store the arcs as arrays."""
     bounds = len(layers) - 1 if periodic else len(layers)
@@ -350,8 +357,14 @@ def _assemble(
 
     start = node(0, 0)
     cols = np.array(arcs, dtype=np.int64).reshape(-1, 6)
-    tails = np.array([node(int(t), int(si)) for t, si in cols[:, :2]], dtype=np.int64)
-    heads = np.array([node(int(t) + 1, int(hi)) for t, hi in cols[:, [0, 5]]], dtype=np.int64)
+    tails = np.empty(len(cols), dtype=np.int64)
+    heads = np.empty(len(cols), dtype=np.int64)
+    for out, shift, col in ((tails, 0, 1), (heads, 1, 5)):  # tails first, then heads (the node numbering)
+        for lo in range(0, len(cols), 65536):  # in chunks, so that the clock is looked at
+            chunk = cols[lo : lo + 65536, [0, col]].tolist()
+            out[lo : lo + len(chunk)] = [node(t + shift, i) for t, i in chunk]
+            if tick is not None:
+                tick(f"numbering the nodes of {len(cols)} arcs")
     return Network(
         instance=instance,
         energy=en,

@@ -29,8 +29,8 @@ class MilpParams:
     Attributes
     ----------
     time_limit_s
-        Seconds for the whole run, from reading the instance to the answer
-        (warm start, model build, LP bound, search). None: no limit.
+        Seconds for the whole solve, every phase of it (warm start, model
+        build, LP bound, search). None: no limit.
     gap
         Stop minimising the fleet once (incumbent - dual bound) / incumbent is
         at most this fraction (0.05 = 5 %). None: HiGHS's default, 1e-4;
@@ -86,7 +86,7 @@ class MilpParams:
     time_limit_s: float | None = field(
         default=None,
         metadata=_opt(
-            "--time-limit", "seconds for the whole run, from reading the instance to the answer (default: none)"
+            "--time-limit", "seconds for the whole solve, every phase of it (default: none)"
         ),
     )
     gap: float | None = field(
