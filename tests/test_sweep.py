@@ -657,6 +657,6 @@ def test_a_physical_spec_that_does_not_discretize_is_a_config_error(tmp_path):
     text = 'name = "p"\noutput = "out.csv"\nmethods = ["sm"]\n\n[[instances]]\nfamily = "table2"\nsize = 2\n'
     with pytest.raises(InputError) as err:
         load_config(write(tmp_path, text + "slot_min = 0.01\n"))
-    assert err.value.field == "instances[0].slot_min" and "longer than one slot" in str(err.value)
+    assert err.value.field == "instances[0].slot_min" and "every move must fit in one slot" in str(err.value)
     assert str(err.value).count("(got") == 1  # the key's own error, not wrapped twice
     assert main(["sweep", str(tmp_path / "sweep.toml")]) == 2 and not (tmp_path / "out.csv").exists()

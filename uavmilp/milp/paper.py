@@ -34,7 +34,7 @@ from .compile import compile_model
 from .formulation import BuildSpec, BuiltModel, Verdict
 from .params import MilpParams
 
-SECONDS_PER_COLUMN = 2e-4  # Pyomo build plus compile, measured on the 4-subarea models of benchmarks/milp_paper.py
+SECONDS_PER_COLUMN = 2e-4  # Pyomo build plus compile per column, measured at N = 6 and 9 (2 cores, loaded)
 
 
 def _arcs(instance: SlottedInstance, t: int) -> Iterable[tuple[int, int]]:
