@@ -161,7 +161,7 @@ def test_two_solves_in_two_threads_both_finish_within_their_limits_verified():
     from uavmilp.generate import Energies, generate
 
     insts = [generate("line", n=5, horizon=30, energies=Energies()), generate("grid", rows=2, cols=2, horizon=30)]
-    params = [MilpParams(force=True, threads=1, time_limit_s=20.0), MilpParams(force=True, threads=2, time_limit_s=20.0)]
+    params = [MilpParams(force=True, threads=k, time_limit_s=20.0) for k in (1, 2)]
     out: dict[int, object] = {}
 
     def go(k: int) -> None:
