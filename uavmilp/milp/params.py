@@ -85,9 +85,7 @@ class MilpParams:
 
     time_limit_s: float | None = field(
         default=None,
-        metadata=_opt(
-            "--time-limit", "seconds for the whole solve, every phase of it (default: none)"
-        ),
+        metadata=_opt("--time-limit", "seconds for the whole solve, every phase of it (default: none)"),
     )
     gap: float | None = field(
         default=None,
