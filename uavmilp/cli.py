@@ -113,7 +113,6 @@ def _limits(args: argparse.Namespace) -> Any:
 def _parser() -> argparse.ArgumentParser:
     from .solving import methods
 
-    METHODS = methods()
     p = argparse.ArgumentParser(
         prog="uavmilp",
         description="Fewest UAVs for continuous coverage with recharging: exact MILPs, heuristics, a verifier. "
@@ -121,18 +120,29 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"uavmilp {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_solve(sub, methods())
+    _add_checks(sub)
+    _add_generate(sub)
+    _add_sweeps(sub)
+    _add_plot(sub, methods())
+    return p
 
+
+def _add_solve(sub: Any, methods: tuple[str, ...]) -> None:
     s = sub.add_parser("solve", help="run a method on an instance and verify its schedule")
     s.add_argument("instance", help="slotted or physical instance (JSON)")
     s.add_argument(
-        "--method", choices=METHODS, default="cle", metavar="METHOD",
-        help=f"one of {', '.join(METHODS)} (default: cle). {_methods_help()}",
+        "--method", choices=methods, default="cle", metavar="METHOD",
+        help=f"one of {', '.join(methods)} (default: cle). {_methods_help()}",
     )  # fmt: skip
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.add_argument("--schedule-out", metavar="FILE", help="write the verified schedule here (JSON)")
     _add_milp_options(s)
     _add_limit_options(s)
 
+
+def _add_checks(sub: Any) -> None:
+    """verify, discretize and show: the commands that read an instance and compute nothing big."""
     v = sub.add_parser("verify", help="check a schedule against an instance (exit 0 valid, 1 violations, 2 bad input)")
     v.add_argument("instance", help="slotted or physical instance (JSON)")
     v.add_argument("schedule", help="schedule (JSON)")
@@ -149,8 +159,9 @@ def _parser() -> argparse.ArgumentParser:
     sh.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     _add_limit_options(sh)
 
-    _add_generate(sub)
 
+def _add_sweeps(sub: Any) -> None:
+    """sweep and report: benchmark runs and their tables."""
     sw = sub.add_parser("sweep", help="run methods x instances from a TOML config, resumable")
     sw.add_argument("config", help="sweep config (TOML, docs/benchmarking.md)")
     sw.add_argument("--workers", type=int, default=1, help="local worker processes (default: 1)")
@@ -161,13 +172,15 @@ def _parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="markdown gap report of sweep results")
     rp.add_argument("results", help="results CSV written by `uavmilp sweep`")
 
+
+def _add_plot(sub: Any, methods: tuple[str, ...]) -> None:
     pl = sub.add_parser("plot", help="Gantt chart of a schedule, a cycle map, or a figure of sweep results")
     pl.add_argument("file", help="a schedule (JSON), a physical instance (with --map) or a results CSV")
     pl.add_argument("-o", "--output", required=True, metavar="FILE", help="image file (png, pdf, svg, ...)")
     pl.add_argument("--instance", help="the instance a schedule belongs to")
     pl.add_argument("--map", action="store_true", help="draw the cycles (or relief flights) of --method on a map")
     pl.add_argument(
-        "--method", default="cle", choices=[m for m in METHODS if m != "milp"], help="method for --map (default: cle)"
+        "--method", default="cle", choices=[m for m in methods if m != "milp"], help="method for --map (default: cle)"
     )
     pl.add_argument("--title", default=None, help="figure title (default: made from the input)")
     pl.add_argument("--slots", metavar="A:B", help="schedule plot: only slots A to B-1 (A: and :B leave an end open)")
@@ -184,7 +197,6 @@ def _parser() -> argparse.ArgumentParser:
         help="schedule plot: most bars to draw, about 30 us and 0.8 KB each (default: 1,000,000; docs/plotting.md)",
     )
     _add_limit_options(pl)
-    return p
 
 
 def _add_generate(sub: Any) -> None:

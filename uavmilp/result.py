@@ -58,7 +58,7 @@ class Termination(enum.StrEnum):
 
 
 WHY: dict[Termination, str] = {
-    Termination.COMPLETED: "the heuristic ran to its end",
+    Termination.COMPLETED: "the method ran to its end",
     Termination.BOUND_MET: "a verified schedule meets a proven lower bound, so no search was needed",
     Termination.OPTIMAL: "the search ended with a proof",
     Termination.INFEASIBLE: "it is proven that no schedule exists",
@@ -83,6 +83,7 @@ class BoundSource(enum.StrEnum):
     MILP = "milp"  # HiGHS's dual bound, rounded up
     RELAXED = "relaxed"  # the optimum of a relaxed (rounded-down) discretisation
     DESCENT = "descent"  # a fleet proven infeasible one below
+    SORTIE_LP = "sortie_lp"  # the sortie model's column-generation LP (or its Lagrangian bound), rounded up
 
 
 @dataclass(frozen=True)

@@ -158,3 +158,32 @@ class Formulation(Protocol):
         """The model in matrix form; raises NoCoverArc, ModelTooLarge or
         OutOfTime (from the clock)."""
         ...
+
+
+@runtime_checkable
+class OwnSearch(Protocol):
+    """A formulation that runs its own search instead of handing one model to HiGHS
+    (the sortie model's column generation). The solve steps take its bound and its
+    schedule (uavmilp.milp.solve._own_search); the solve layer verifies the schedule.
+
+    ``solve`` returns an object with at least: ``schedule`` (or None), ``bound``
+    (a proven integer lower bound, or None), ``closed``, ``interrupted``,
+    ``columns``, ``iterations``, ``pricing_s``, ``master_s``, ``mip_s`` and
+    ``message``.
+    """
+
+    name: str
+    summary: str
+    energy_grid: bool
+
+    def unsupported(self, instance: SlottedInstance, params: MilpParams) -> str | None: ...
+
+    def solve(
+        self,
+        instance: SlottedInstance,
+        *,
+        fleet_bound: int,
+        warm: Schedule | None,
+        time_limit_s: float | None,
+        progress: Progress,
+    ) -> Any: ...

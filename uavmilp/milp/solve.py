@@ -39,7 +39,7 @@ from ..result import BoundSource, MilpStats, Termination
 from ..schedule import Schedule
 from ..verify import verify
 from . import FORMULATIONS
-from .formulation import BuildSpec, BuiltModel, Formulation, Kind, ModelTooLarge, NoCoverArc
+from .formulation import BuildSpec, BuiltModel, Formulation, Kind, ModelTooLarge, NoCoverArc, OwnSearch
 from .highs import Option, ceil_bound, lp_bound, new_highs, set_options, set_start, solve_mip
 from .highs import load as load_highs
 from .params import MilpParams
@@ -135,16 +135,72 @@ def run_milp(
         set_options(new_highs(), run.options)  # an unknown passthrough option is bad input, before any work
         if params.resolution is not None:
             return _two_sided(run, spec, params.resolution, stats)
+        if isinstance(formulation, OwnSearch):
+            return _own_search(run, formulation, spec, stats)
         built = _build(run, spec, stats)
         if isinstance(built, MilpOutcome):
             if built.termination == Termination.TOO_LARGE and params.auto_resolution and formulation.energy_grid:
-                return _coarsened(run, spec, stats, built)
+                return _too_large(run, spec, stats, built)
             return built
         model, stats = built
         return _solve_model(run, model, spec, stats)
     except KeyboardInterrupt:  # in a Python phase (HiGHS runs are stopped by highs.run itself)
         clock.interrupt()
         return _keep_warm(warm, bound, COMBINATORIAL, Termination.INTERRUPTED, "interrupted", stats)
+
+
+def _too_large(run: _Run, spec: BuildSpec, stats: MilpStats, too_large: MilpOutcome) -> MilpOutcome:
+    """The exact network does not fit: the sortie model at exact energies where it is registered
+    (it has no energy states to enumerate), else a two-sided discretisation."""
+    sortie = FORMULATIONS.get("sortie")
+    if isinstance(sortie, OwnSearch):
+        run.progress.say(f"{too_large.message}: solving the sortie model at exact energies instead")
+        why = f"{too_large.message}; the sortie model ran instead, at exact energies"
+        stats = dataclasses.replace(stats, formulation=sortie.name, notes=(*stats.notes, why))
+        return _own_search(dataclasses.replace(run, formulation=sortie), sortie, spec, stats)
+    return _coarsened(run, spec, stats, too_large)
+
+
+def _own_search(run: _Run, formulation: OwnSearch, spec: BuildSpec, stats: MilpStats) -> MilpOutcome:
+    """A formulation that runs its own search (column generation): its bound and its schedule."""
+    left = run.clock.left()
+    warm = None if run.warm is None else run.warm.schedule
+    with run.progress.phase(formulation.name, "column generation over sorties at exact energies"):
+        out = formulation.solve(
+            run.instance,
+            fleet_bound=spec.fleet_bound,
+            warm=warm,
+            time_limit_s=None if math.isinf(left) else left,
+            progress=run.progress,
+        )
+    if out.interrupted:
+        run.clock.interrupt()
+    bound, source = spec.fleet_bound, BoundSource.COMBINATORIAL
+    if out.bound is not None and out.bound > bound and run.trusted:
+        bound, source = out.bound, BoundSource.SORTIE_LP
+    what = f"{out.columns} sorties, {out.iterations} iterations, pricing {'closed' if out.closed else 'open'}"
+    stats = dataclasses.replace(
+        stats,
+        lp_bound=out.bound,
+        lp_model=f"the {formulation.name} model",
+        search="column generation",
+        search_s=round(out.pricing_s + out.master_s + out.mip_s, 4),
+        lp_s=round(out.pricing_s + out.master_s, 4),
+        notes=(*stats.notes, what, out.message),
+    )
+    schedule = out.schedule
+    if schedule is not None and warm is not None and schedule.fleet >= warm.fleet:
+        schedule = None  # the warm start is as good: it stands
+    best = schedule.fleet if schedule is not None else (None if warm is None else warm.fleet)
+    if out.interrupted:
+        term = Termination.INTERRUPTED
+    elif best is not None and bound >= best:
+        term = Termination.OPTIMAL if schedule is not None else Termination.BOUND_MET
+    else:
+        term = Termination.TIME_LIMIT if run.clock.expired() else Termination.COMPLETED
+    if schedule is None:
+        return _keep_warm(run.warm, bound, source, term, out.message, stats)
+    return MilpOutcome(schedule, True, bound, source, term, None, "", stats)
 
 
 def _coarsened(run: _Run, spec: BuildSpec, stats: MilpStats, too_large: MilpOutcome) -> MilpOutcome:
