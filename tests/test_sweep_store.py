@@ -291,7 +291,9 @@ def test_fifos_are_refused_before_they_are_opened(tmp_path):
     py = [sys.executable, "-m", "uavmilp.cli", "sweep"]
     for cfg, field in ((tmp_path / "sweep.toml", "output"), (tmp_path / "config.toml", "config")):
         done = subprocess.run([*py, str(cfg)], cwd=ROOT, capture_output=True, text=True, timeout=120)
-        assert done.returncode == 2 and f"error: {field}: is not a regular file (a FIFO)" in done.stderr
+        assert (
+            done.returncode == 2 and f"error: {field}: cannot be read: it is a FIFO, not a regular file" in done.stderr
+        )
 
 
 def test_error_and_interrupted_rows_are_made_again(tmp_path):

@@ -19,7 +19,6 @@ import io
 import os
 import re
 import signal
-import stat
 import sys
 import threading
 import time
@@ -29,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..io import check_regular_file
 from .rows import columns
 
 REQUIRED = ("run_id", "status", "code_state")
@@ -41,25 +41,17 @@ def note(text: str) -> None:
 
 
 def regular_file(path: str | os.PathLike[str], what: str) -> None:
-    """Refuse a path that exists but is not a regular file, before anything opens it.
-
-    A FIFO would block the open (or the read) for ever, a directory or a
-    device is no results file or config. A missing path passes: what opens it
-    says so.
+    """Refuse a path that exists but is not a regular file, before anything opens it
+    (uavmilp.io.check_regular_file). A missing path passes: the sweep creates it,
+    or what opens it says so.
 
     Raises
     ------
     InputError
         Naming ``what``, the path and its kind.
     """
-    try:
-        mode = os.stat(path).st_mode
-    except OSError:
-        return
-    if not stat.S_ISREG(mode):
-        kinds = {stat.S_ISDIR: "a directory", stat.S_ISFIFO: "a FIFO", stat.S_ISSOCK: "a socket"}
-        kind = next((name for test, name in kinds.items() if test(mode)), "a device or other special file")
-        raise InputError(what, str(path), f"is not a regular file ({kind})")
+    if os.path.exists(path):
+        check_regular_file(path, what)
 
 
 def results_path(output: str | os.PathLike[str]) -> Path:
