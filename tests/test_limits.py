@@ -42,3 +42,54 @@ def test_number_checks():
     assert check_real("x", 10**400 // 10**399, 0.0, 100.0) == 10.0
     with pytest.raises(InputError):
         check_real("x", 10**400, 0.0, 1e15)  # compared before conversion: no OverflowError
+
+
+def _estimate_before_the_heuristics_declared_their_sizes(instance):
+    """(rows, cells) by the formula limits.estimate_size hard-coded up to 0.2, kept as the reference."""
+    import math
+
+    tc, periodic = instance.charge_slots, instance.mode == "periodic"
+    run = run_slots(instance.horizon, instance.mode)
+    spare = instance.battery - instance.move[0, 1:] - instance.move[1:, 0]
+    dwell = [max(1, math.floor(float(s) / float(c) + 1e-9)) if s >= 0 else 1 for s, c in zip(spare, instance.cover[1:])]
+    rows = sum(1 + min(-(-(tc + 2) // d), -(-run // d)) for d in dwell)
+    cells = rows * run
+
+    def first_block(period, d):
+        count = -(-period // d)
+        base, extra = divmod(period, count)
+        return base + 1 if extra else base
+
+    distinct = {first_block(instance.horizon, d) if periodic else d for d in dwell}
+    if len(distinct) > 1:
+        cells += sum(distinct) * ((4 * instance.horizon if periodic else instance.horizon) + tc + 3)
+    return rows, cells
+
+
+@pytest.mark.parametrize("mode", ["horizon", "periodic"])
+@pytest.mark.parametrize(
+    "n, horizon, battery, cover, move, tc",
+    [
+        (2, 24, 10, 1, 1, 1),  # uniform, short
+        (3, 200, 10, 1, 1, 50),  # long charge
+        (2, 1000, 1e6, [1, 2], 1, 3),  # per-subarea cover: the spares table counts
+        (4, 97, 300, [1, 3, 7, 2], 2, 5),  # four distinct dwells, a prime period
+        (3, 60, 5, [1, 1, 1], 3, 0),  # a sortie that cannot be flown counts 1 slot
+        (3, 12, 40, [2, 5, 5], 1, 2),  # dwells larger than the period
+    ],
+)
+def test_estimate_is_the_formula_of_before(mode, n, horizon, battery, cover, move, tc):
+    """Each heuristic declares its own size now; the guard's numbers are those of before."""
+    import numpy as np
+
+    from uavmilp import SlottedInstance
+
+    cover_energy = np.array([0.0, *cover], dtype=float) if isinstance(cover, list) else np.full(n + 1, float(cover))
+    move_energy = np.full((n + 1, n + 1), float(move))
+    np.fill_diagonal(move_energy, 0.0)
+    move_energy[0, 1:] += np.arange(n)  # subareas at different distances from the station
+    inst = SlottedInstance(n, horizon, battery, cover_energy, move_energy, tc, mode)
+    est = estimate_size(inst)
+    assert (est.rows, est.cells) == _estimate_before_the_heuristics_declared_their_sizes(inst)
+    assert est.run_slots == run_slots(horizon, mode) and est.timeline_slots == est.run_slots + tc
+    assert est.matrix_entries == (n + 1) ** 2 and est.slots == inst.slots

@@ -118,9 +118,11 @@ class SizeEstimate:
     matrix_entries
         (N+1)^2, the move matrix.
     rows
-        Estimated schedule rows (UAVs) of the most demanding heuristic.
+        Estimated schedule rows (UAVs): direct relief of every subarea, a
+        bound on every heuristic's schedule.
     cells
-        ``rows`` x ``run_slots``, plus the spares heuristic's dwell table.
+        The largest of the registered heuristics' own estimates
+        (``Heuristic.estimate_cells``: schedule cells plus their tables).
     """
 
     subareas: int
@@ -396,11 +398,11 @@ def check_shape(
 def estimate_size(instance: SlottedInstance) -> SizeEstimate:
     """Estimate the schedule rows and cells the heuristics need on ``instance``.
 
-    A subarea j whose direct sortie covers D_j slots is relieved every D_j
-    slots, and its relief UAVs are away for Tc + 2 slots between sorties, so
-    it takes about 1 + ceil((Tc + 2) / D_j) rows (SM's count, the largest of
-    the heuristics), never more than one row per relief. The spares heuristic
-    also tabulates, for each distinct dwell D, D offsets over its timeline.
+    Each registered heuristic declares its own need
+    (`uavmilp.heuristics.base.Heuristic.estimate_cells`: its schedule cells
+    plus any table it builds); ``cells`` is the largest. ``rows`` is the
+    direct-relief row count that bounds every heuristic's schedule
+    (`uavmilp.heuristics.size.relief_rows`).
 
     Parameters
     ----------
@@ -412,21 +414,18 @@ def estimate_size(instance: SlottedInstance) -> SizeEstimate:
     SizeEstimate
         The estimate.
     """
+    return _estimate(instance)[0]
+
+
+def _estimate(instance: SlottedInstance) -> tuple[SizeEstimate, str]:
+    """The estimate and the name of the heuristic that needs the most cells."""
+    from .heuristics import size  # function level: the heuristics import this module's importers
+
     n, tc = instance.subareas, instance.charge_slots
-    periodic = instance.mode == "periodic"
     run = run_slots(instance.horizon, instance.mode)
-    spare = instance.battery - instance.move[0, 1:] - instance.move[1:, 0]
-    # battery / cover <= MAX_COVER_SLOTS, so these counts are exact and fit int64
-    dwell = [max(1, math.floor(float(s) / float(c) + 1e-9)) if s >= 0 else 1 for s, c in zip(spare, instance.cover[1:])]
-    rows = 0
-    for d in dwell:
-        rows += 1 + min(-(-(tc + 2) // d), -(-run // d))
-    cells = rows * run
-    distinct = {_first_block(instance.horizon, d) if periodic else d for d in dwell}
-    if len(distinct) > 1:  # spares.plan tabulates every offset 1..D of each distinct dwell
-        t_end = 4 * instance.horizon if periodic else instance.horizon
-        cells += sum(distinct) * (t_end + tc + 3)
-    return SizeEstimate(n, instance.slots, run, run + tc, (n + 1) ** 2, rows, cells)
+    name, cells = size.heaviest(instance)
+    rows = size.relief_rows(instance, run)
+    return SizeEstimate(n, instance.slots, run, run + tc, (n + 1) ** 2, rows, cells), name
 
 
 def check_size(
@@ -454,13 +453,13 @@ def check_size(
         Naming the field, the estimate and the limit.
     """
     check_shape(instance.subareas, instance.horizon, instance.charge_slots, instance.mode, limits, renames)
-    est = estimate_size(instance)
+    est, heaviest = _estimate(instance)
     if est.cells <= limits.max_cells:
         return est
     schedule_cells = est.rows * est.run_slots
-    if est.cells - schedule_cells > schedule_cells:
+    if est.cells - schedule_cells > schedule_cells:  # mostly tables, and their size grows with the dwell
         key, value = "battery", instance.battery
-        why = "one battery covers so many slots that the spares heuristic's table of relief offsets"
+        why = f"one battery covers so many slots that the {heaviest} heuristic (its schedule and the tables it builds)"
     else:
         key, value = "horizon", instance.horizon
         why = f"about {est.rows:,} UAV rows x {est.run_slots:,} slots"
@@ -471,13 +470,6 @@ def check_size(
         f"{why} needs about {est.cells:,} schedule cells ({_bytes(est.memory_bytes)}); "
         f"the limit is {limits.max_cells:,} cells (raise it with --max-cells, or Limits.max_cells)",
     )
-
-
-def _first_block(period: int, dwell: int) -> int:
-    """The first block of spares.period_blocks(period, dwell): blocks <= dwell filling the period."""
-    count = -(-period // dwell)
-    base, extra = divmod(period, count)
-    return base + 1 if extra else base
 
 
 def _refuse(renames: Renames | None, key: str, value: Any, why: str) -> InputError:

@@ -2,16 +2,19 @@
 
 ``HEURISTICS`` is the registry. A new heuristic is one module implementing
 :class:`~uavmilp.heuristics.base.Heuristic` plus one entry below; the CLI,
-sweeps and the MILP warm-start policy read the registry.
+sweeps, the MILP warm-start policy and the size guard (each heuristic's
+``estimate_cells``) read the registry.
 """
 
 from __future__ import annotations
 
+from . import size
 from .base import Heuristic, HeuristicFailed, HeuristicRun
 from .cycles import CLE, SM
 from .cycles_opt import CyclesOpt
 from .spares import Spares
 
 HEURISTICS: dict[str, Heuristic] = {h.name: h for h in (SM(), CLE(), Spares(), CyclesOpt())}
+size.register(HEURISTICS)  # the size guard reads the registry itself, so an entry added later counts too
 
 __all__ = ["HEURISTICS", "Heuristic", "HeuristicFailed", "HeuristicRun"]

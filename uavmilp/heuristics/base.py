@@ -58,3 +58,13 @@ class Heuristic(Protocol):
         ``slotted`` is ``instance`` discretised (the solve layer does it once
         per run); None: the heuristic discretises it itself."""
         ...
+
+    def estimate_cells(self, instance: SlottedInstance) -> int:
+        """Cells the method allocates on ``instance``, estimated before it runs.
+
+        Its schedule's cells (UAV rows x simulated slots,
+        `uavmilp.limits.run_slots`) plus any table it builds. The size guard
+        (`uavmilp.limits.check_size`) refuses an instance when the largest
+        estimate of the registered heuristics exceeds ``Limits.max_cells``,
+        so the estimate must be cheap: no schedule, nothing of size T x N."""
+        ...

@@ -18,12 +18,14 @@ import numpy as np
 
 from ..discretize import as_slotted
 from ..instance import SlottedInstance
+from ..limits import run_slots
 from ..physical import PhysicalInstance
 from ..result import CycleInfo, CycleStats
 from ..schedule import Schedule
 from .base import AnyInstance, HeuristicFailed, HeuristicRun
 from .builder import BuiltSchedule, build_cycles
 from .periodic import periodize
+from .size import relief_cells
 
 _EPS = 1e-9
 
@@ -225,6 +227,10 @@ class SM:
     def run(self, instance: AnyInstance, slotted: SlottedInstance | None = None) -> HeuristicRun:
         return _cycle_run("sm", instance, slotted)
 
+    def estimate_cells(self, instance: SlottedInstance) -> int:
+        """One row per relief of each subarea's own cycle (`~uavmilp.heuristics.size.relief_rows`)."""
+        return relief_cells(instance, run_slots(instance.horizon, instance.mode))
+
 
 class CLE:
     """The paper's cycles with limited energy (Algorithm 1)."""
@@ -235,3 +241,7 @@ class CLE:
 
     def run(self, instance: AnyInstance, slotted: SlottedInstance | None = None) -> HeuristicRun:
         return _cycle_run("cle", instance, slotted)
+
+    def estimate_cells(self, instance: SlottedInstance) -> int:
+        """SM's rows bound CLE's, whose cycles share spares."""
+        return relief_cells(instance, run_slots(instance.horizon, instance.mode))

@@ -28,6 +28,7 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 from ..discretize import as_slotted
 from ..energy import fits
 from ..instance import SlottedInstance
+from ..limits import run_slots
 from ..result import CycleInfo, CycleStats
 from ..schedule import Schedule
 from ..verify import verify
@@ -35,6 +36,7 @@ from . import cycles as cyc
 from .base import AnyInstance, HeuristicFailed, HeuristicRun
 from .builder import BuiltSchedule, build_cycles, cycle_rows, dividing_dwell, max_dwell
 from .periodic import periodize
+from .size import relief_cells
 
 EXHAUSTIVE_MAX_N = 16
 
@@ -270,3 +272,7 @@ class CyclesOpt:
             among += " (rotations whose dwell divides the period)"
         stats = CycleStats(cycles, None, "slotted", out.candidates, among, out.built.notes)
         return HeuristicRun(out.built.schedule, stats)
+
+    def estimate_cells(self, instance: SlottedInstance) -> int:
+        """SM's rows bound the chosen cycles' (SM's cycles are among the candidates)."""
+        return relief_cells(instance, run_slots(instance.horizon, instance.mode))

@@ -25,10 +25,12 @@ import numpy as np
 from ..discretize import as_slotted
 from ..energy import slots_safe
 from ..instance import SlottedInstance
+from ..limits import run_slots
 from ..result import SparesStats
 from ..schedule import CHARGE, COVER, MOVE, Schedule
 from .base import AnyInstance, HeuristicFailed, HeuristicRun
 from .periodic import periodize
+from .size import direct_dwells, relief_cells
 
 
 @dataclass(frozen=True)
@@ -203,6 +205,18 @@ class Spares:
             p = plan(inst)
             schedule = build(inst, p)
         return HeuristicRun(schedule, SparesStats(inst.subareas + p.peak, max(p.dwell[1:])))
+
+    def estimate_cells(self, instance: SlottedInstance) -> int:
+        """SM's rows bound the pool's; with unequal dwells `plan` also tabulates, for each
+        distinct first block B, B offsets over its timeline."""
+        cells = relief_cells(instance, run_slots(instance.horizon, instance.mode))
+        periodic = instance.mode == "periodic"
+        dwells = direct_dwells(instance)
+        distinct = {period_blocks(instance.horizon, d)[0] if periodic else d for d in dwells}
+        if len(distinct) > 1:
+            t_end = 4 * instance.horizon if periodic else instance.horizon
+            cells += sum(distinct) * (t_end + instance.charge_slots + 3)
+        return cells
 
 
 def uniform_fleet(subareas: int, dwell: int, charge_slots: int) -> int:
