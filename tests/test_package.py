@@ -173,6 +173,36 @@ def test_a_new_heuristic_with_its_own_statistics_is_one_registry_entry(monkeypat
     assert "everyone" in capsys.readouterr().out
 
 
+def test_a_new_heuristic_with_its_own_size_is_one_registry_entry(monkeypatch):
+    """Its size estimate lives with it: the size guard (limits.py) names no method."""
+    from uavmilp.heuristics import HEURISTICS
+    from uavmilp.limits import check_size, estimate_size
+
+    class Hungry:
+        """Test heuristic: the spares schedule, declaring a table of 10^12 cells."""
+
+        name = "hungry"
+        summary = "test only"
+        warm_start_max_subareas = None
+
+        def run(self, instance, slotted=None):
+            return HEURISTICS["spares"].run(instance, slotted)
+
+        def estimate_cells(self, instance):
+            return 10**12
+
+    inst = uniform_instance(2, 8, 5, 1, 1, 1)
+    before = check_size(inst)
+    monkeypatch.setitem(HEURISTICS, "hungry", Hungry())
+    assert estimate_size(inst).cells == 10**12 and estimate_size(inst).rows == before.rows
+    with pytest.raises(InputError, match="hungry heuristic") as err:
+        check_size(inst)
+    assert err.value.field == "battery" and "Limits.max_cells" in err.value.why
+    assert uavmilp.solve(inst, "hungry").verified  # a Python instance is not guarded: it still runs
+    monkeypatch.delitem(HEURISTICS, "hungry")
+    assert check_size(inst) == before
+
+
 def test_a_new_formulation_is_one_registry_entry(monkeypatch):
     from uavmilp.milp import FORMULATIONS
     from uavmilp.milp.aggregated import Aggregated
