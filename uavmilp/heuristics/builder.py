@@ -120,12 +120,8 @@ def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]], peri
     """Schedule every cycle, verify, and lower the dwell of cycles that fail.
 
     With ``period`` every dwell divides it, so the rotation repeats every
-    ``period`` slots (for periodic schedules, see uavmilp.periodic)."""
-    if instance.mode != "horizon":
-        raise ValueError("cycle schedules are built in horizon mode")
-    seen = sorted(j for p in paths for j in p)
-    if seen != list(range(1, instance.subareas + 1)):
-        raise ValueError(f"cycles {[list(p) for p in paths]} must partition the subareas 1..N")
+    ``period`` slots (for periodic schedules, see uavmilp.heuristics.periodic)."""
+    _check_partition(instance, paths)
     notes: list[str] = []
     work = [tuple(p) for p in paths]
     origin = list(range(len(work)))  # the input cycle each working cycle comes from
@@ -167,11 +163,7 @@ def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]], peri
         report = verify(instance, schedule)
         if report.ok:
             break
-        owner = np.repeat(np.arange(len(ready)), [q[0].shape[0] for q in ready])
-        bad = sorted({int(owner[v.uav]) for v in report.violations if v.uav is not None}, reverse=True)
-        if not bad or any(v.uav is None for v in report.violations):
-            raise RuntimeError(f"cycle builder produced an invalid schedule: {report.violations[:3]}")
-        for c in bad:
+        for c in _failing_cycles(report, [q[0].shape[0] for q in ready]):
             if dwell[c] <= 1:
                 split_up(c, "its first UAVs run out of energy even with dwell 1")
                 continue
@@ -180,6 +172,27 @@ def build_cycles(instance: SlottedInstance, paths: Sequence[Sequence[int]], peri
             parts[c] = None
     built = tuple(BuiltCycle(p, d, q[0].shape[0]) for p, d, q in zip(work, dwell, parts) if q is not None)
     return BuiltSchedule(schedule, report, built, tuple(notes), tuple(sorted(split)))
+
+
+def _check_partition(instance: SlottedInstance, paths: Sequence[Sequence[int]]) -> None:
+    """Refuse a periodic instance (cycles run in horizon mode) or paths that do not partition 1..N."""
+    if instance.mode != "horizon":
+        raise ValueError("cycle schedules are built in horizon mode")
+    seen = sorted(j for p in paths for j in p)
+    if seen != list(range(1, instance.subareas + 1)):
+        raise ValueError(f"cycles {[list(p) for p in paths]} must partition the subareas 1..N")
+
+
+def _failing_cycles(report: Report, rows_per_cycle: list[int]) -> list[int]:
+    """The cycles (indices, last first) whose rows the verifier faults.
+
+    A violation of no particular UAV (coverage) cannot be blamed on a cycle,
+    and the builder's dwell lowering cannot mend it: an error of the builder."""
+    owner = np.repeat(np.arange(len(rows_per_cycle)), rows_per_cycle)
+    bad = sorted({int(owner[v.uav]) for v in report.violations if v.uav is not None}, reverse=True)
+    if not bad or any(v.uav is None for v in report.violations):
+        raise RuntimeError(f"cycle builder produced an invalid schedule: {report.violations[:3]}")
+    return bad
 
 
 def dividing_dwell(period: int, dwell: int) -> int:

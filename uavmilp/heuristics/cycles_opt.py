@@ -119,94 +119,116 @@ def neighbourhood_orders(
     return out
 
 
-def run(instance: SlottedInstance) -> CyclesOptResult:
-    """Horizon mode: costs are the builder's row counts. Periodic mode: every
-    dwell divides the period P and a cycle costs its steady-state rotation,
-    n + ceil((n + 1 + Tc) / D); the chosen cycles are cut out of a long run
-    (uavmilp.periodic) and verified."""
-    n = instance.subareas
-    period = instance.horizon if instance.mode == "periodic" else None
-    exhaustive = n <= EXHAUSTIVE_MAX_N
-    orders = cheapest_orders(instance) if exhaustive else neighbourhood_orders(instance)
-    for j in range(1, n + 1):
-        orders.setdefault(frozenset((j,)), (j,))
+class _Costs:
+    """A cycle's dwell and UAV count on one instance, as the partition prices it."""
 
-    def dwell_of(path: tuple[int, ...]) -> int:
-        d = max_dwell(instance, path)
-        return d if period is None or d < 1 else dividing_dwell(period, d)
+    def __init__(self, instance: SlottedInstance) -> None:
+        self.instance = instance
+        self.period = instance.horizon if instance.mode == "periodic" else None
+        self.rows_for = cache(self._rows_for)
 
-    @cache
-    def rows_for(size: int, dwell: int) -> int:
-        if period is not None:
-            return size + -(-(size + 1 + instance.charge_slots) // dwell)
+    def dwell_of(self, path: tuple[int, ...]) -> int:
+        """The largest dwell ``path`` allows (dividing the period in periodic mode); < 1: none."""
+        d = max_dwell(self.instance, path)
+        return d if self.period is None or d < 1 else dividing_dwell(self.period, d)
+
+    def _rows_for(self, size: int, dwell: int) -> int:
+        if self.period is not None:
+            return size + -(-(size + 1 + self.instance.charge_slots) // dwell)
         # The hand-off rotation's row count depends on n and D only.
-        return cycle_rows(instance, tuple(range(1, size + 1)), dwell)[0].shape[0]
+        return int(cycle_rows(self.instance, tuple(range(1, size + 1)), dwell)[0].shape[0])
 
+    def cost(self, path: tuple[int, ...]) -> float:
+        """UAVs of ``path`` at its largest dwell; inf when it cannot be flown."""
+        d = self.dwell_of(path)
+        return float(self.rows_for(len(path), d)) if d >= 1 else float("inf")
+
+
+def _undominated(
+    orders: dict[frozenset[int], tuple[int, ...]], costs: _Costs, n: int
+) -> tuple[list[tuple[int, ...]], list[float]]:
+    """The candidate cycles worth a column, and their costs."""
     columns: list[tuple[int, ...]] = []
-    costs: list[float] = []
-    single: dict[int, float] = {}
-    for j in range(1, n + 1):
-        d = dwell_of((j,))
-        single[j] = float(rows_for(1, d)) if d >= 1 else float("inf")
+    prices: list[float] = []
+    single = {j: costs.cost((j,)) for j in range(1, n + 1)}
     # best[S]: cheapest known cover of S by candidate cycles. A cycle that costs
     # no less than best[S - j] + single[j] for some j is dominated and dropped.
     best: dict[frozenset[int], float] = {}
     for key, path in sorted(orders.items(), key=lambda kv: len(kv[0])):
-        d = dwell_of(path)
-        cost = float(rows_for(len(path), d)) if d >= 1 else float("inf")
+        cost = costs.cost(path)
         split = min((best.get(key - {j}, float("inf")) + single[j] for j in key), default=float("inf"))
         best[key] = min(cost, split) if len(key) > 1 else cost
-        if d < 1 or (len(key) > 1 and cost >= split):
+        if cost == float("inf") or (len(key) > 1 and cost >= split):
             continue
         columns.append(path)
-        costs.append(cost)
-    try:  # CLE's own cycles compete too, at their verified cost
+        prices.append(cost)
+    return columns, prices
+
+
+def _cle_columns(instance: SlottedInstance, costs: _Costs) -> list[tuple[tuple[int, ...], float]]:
+    """CLE's own cycles, at their verified cost (horizon) or steady-state cost (periodic)."""
+    try:
         cle = cyc.find_cycles("cle", instance)
-        if period is None:
-            cle_built = build_cycles(instance, [c.subareas for c in cle.cycles])
-            for b in cle_built.cycles:
-                columns.append(b.subareas)
-                costs.append(float(b.rows))
-        else:
-            for c in cle.cycles:
-                d = dwell_of(c.subareas)
-                if d >= 1:
-                    columns.append(c.subareas)
-                    costs.append(float(rows_for(len(c.subareas), d)))
     except HeuristicFailed:
-        pass
+        return []
+    if costs.period is None:
+        built = build_cycles(instance, [c.subareas for c in cle.cycles])
+        return [(b.subareas, float(b.rows)) for b in built.cycles]
+    return [(c.subareas, costs.cost(c.subareas)) for c in cle.cycles if costs.dwell_of(c.subareas) >= 1]
+
+
+def run(instance: SlottedInstance) -> CyclesOptResult:
+    """Horizon mode: costs are the builder's row counts. Periodic mode: every
+    dwell divides the period P and a cycle costs its steady-state rotation,
+    n + ceil((n + 1 + Tc) / D); the chosen cycles are cut out of a long run
+    (uavmilp.heuristics.periodic) and verified."""
+    n = instance.subareas
+    costs = _Costs(instance)
+    exhaustive = n <= EXHAUSTIVE_MAX_N
+    orders = cheapest_orders(instance) if exhaustive else neighbourhood_orders(instance)
+    for j in range(1, n + 1):
+        orders.setdefault(frozenset((j,)), (j,))
+    columns, prices = _undominated(orders, costs, n)
+    for path, price in _cle_columns(instance, costs):  # CLE's own cycles compete too
+        columns.append(path)
+        prices.append(price)
     rounds = 0
     while True:
         rounds += 1
-        chosen = solve_partition(n, columns, costs)
-        if period is not None:
-            predicted = int(sum(costs[c] for c in chosen))
+        chosen = solve_partition(n, columns, prices)
+        if costs.period is not None:
+            predicted = int(sum(prices[c] for c in chosen))
             out = _periodic_result(instance, [columns[c] for c in chosen], predicted, len(columns), exhaustive, rounds)
-            if out.built.split:
-                for k in out.built.split:  # a chosen cycle cannot run in slots: drop it, solve again
-                    costs[chosen[k]] = float(10 * n + 10)
-                continue
-            # A cycle whose dwell the builder lowered costs more: re-cost it and solve again.
-            changed = False
-            for col, b in zip(chosen, out.built.cycles):
-                actual = float(rows_for(len(b.subareas), b.dwell_slots))
-                if actual > costs[col]:
-                    costs[col], changed = actual, True
-            if not changed:
-                return out
-            continue
-        built = build_cycles(instance, [columns[c] for c in chosen])
-        if built.split:  # a chosen cycle cannot run in slots at all: drop it, solve again
-            for k in built.split:
-                costs[chosen[k]] = float(10 * n + 10)
-            continue
-        changed = False
-        for col, b in zip(chosen, built.cycles):
-            if b.rows != costs[col]:
-                costs[col] = float(b.rows)
-                changed = True
-        if not changed:
-            return CyclesOptResult(built, len(columns), exhaustive, rounds)
+            built = out.built
+        else:
+            built = build_cycles(instance, [columns[c] for c in chosen])
+            out = CyclesOptResult(built, len(columns), exhaustive, rounds)
+        if not _recost(prices, chosen, built, costs, n):
+            return out
+
+
+def _recost(prices: list[float], chosen: list[int], built: BuiltSchedule, costs: _Costs, n: int) -> bool:
+    """Give the chosen columns their true costs; True when one changed (solve again).
+
+    A chosen cycle that cannot run in slots at all is priced out. Otherwise
+    each gets the cost of its built rotation: the verified rows (horizon), or
+    the steady state at the dwell the builder settled on (periodic), which
+    only ever raises a periodic cost."""
+    if built.split:
+        for k in built.split:
+            prices[chosen[k]] = float(10 * n + 10)
+        return True
+    changed = False
+    for col, b in zip(chosen, built.cycles):
+        if costs.period is None:
+            actual = float(b.rows)
+            if actual != prices[col]:
+                prices[col], changed = actual, True
+        else:
+            actual = float(costs.rows_for(len(b.subareas), b.dwell_slots))
+            if actual > prices[col]:
+                prices[col], changed = actual, True
+    return changed
 
 
 def _periodic_result(

@@ -69,13 +69,8 @@ def _fleet_arcs(net: Network) -> np.ndarray:
     return np.nonzero(net.arc_t == 0 if net.periodic else net.arc_tail == net.start)[0]
 
 
-def matrix_from_network(net: Network, fleet_bound: int, max_fleet: int | None) -> MatrixModel:
-    """The aggregated MILP as sparse matrices, columns ``f[0..A-1], F``.
-
-    Rows, in order: flow conservation (in - out = 0), the fleet definition
-    (F - fleet arcs = 0), one coverage row per required (subarea, slot)
-    (= 1), and the cut F >= ``fleet_bound``.
-    """
+def _constraint_matrix(net: Network) -> tuple[sp.csc_array, int, int]:
+    """The rows of `matrix_from_network` and where its coverage rows and its cut row start."""
     n_arcs = net.arcs
     nodes = _conserving_nodes(net)
     row_of_node = np.full(net.nodes, -1, dtype=np.int64)
@@ -108,10 +103,22 @@ def matrix_from_network(net: Network, fleet_bound: int, max_fleet: int | None) -
             [1.0],
         ]
     )
-    n_rows = cut_row + 1
-    a = sp.csc_array((vals, (rows, cols)), shape=(n_rows, n_arcs + 1))
+    a = sp.csc_array((vals, (rows, cols)), shape=(cut_row + 1, n_arcs + 1))
     a.sum_duplicates()  # a self-loop arc (idle in periodic mode) adds +1 and -1 to one row
     a.eliminate_zeros()
+    return a, first_cover, cut_row
+
+
+def matrix_from_network(net: Network, fleet_bound: int, max_fleet: int | None) -> MatrixModel:
+    """The aggregated MILP as sparse matrices, columns ``f[0..A-1], F``.
+
+    Rows, in order: flow conservation (in - out = 0), the fleet definition
+    (F - fleet arcs = 0), one coverage row per required (subarea, slot)
+    (= 1), and the cut F >= ``fleet_bound``.
+    """
+    n_arcs = net.arcs
+    a, first_cover, cut_row = _constraint_matrix(net)
+    n_rows = cut_row + 1
     row_lower = np.zeros(n_rows)
     row_upper = np.zeros(n_rows)
     row_lower[first_cover:cut_row] = row_upper[first_cover:cut_row] = 1.0

@@ -213,9 +213,21 @@ def build_network(
     start_state: State = (0, en.full, 0)
     if instance.mode == "periodic":
         return _periodic(instance, en, start_state, max_arcs, tick)
+    layers, arcs = _horizon_layers(instance, en, start_state, max_arcs, tick)
+    kept = _prune(layers, arcs, tick)
+    return _assemble(instance, en, layers, kept, periodic=False, tick=tick)
+
+
+_Arc = tuple[int, int, int, int, int, int]  # t, tail-state-idx, kind, src, dst, head-state-idx
+
+
+def _horizon_layers(
+    instance: SlottedInstance, en: EnergyModel, start_state: State, max_arcs: int, tick: Tick | None
+) -> tuple[list[dict[State, int]], list[_Arc]]:
+    """Forward enumeration, slot by slot: the states of each layer (slots 0..T+1) and every arc."""
     t_end = instance.horizon
     layers: list[dict[State, int]] = [{start_state: 0}]
-    arcs: list[tuple[int, int, int, int, int, int]] = []  # t, tail-state-idx, kind, src, dst, head-state-idx
+    arcs: list[_Arc] = []
     for t in range(t_end + 1):
         nxt: dict[State, int] = {}
         cover_ok = 1 <= t <= t_end - 1
@@ -232,13 +244,18 @@ def build_network(
         layers.append(nxt)
         if tick is not None:
             tick(f"slot {t + 1} of {t_end + 1}: {len(arcs)} arcs")
-    # Backward pruning: keep what can still be at the station after slot T.
+    return layers, arcs
+
+
+def _prune(layers: list[dict[State, int]], arcs: list[_Arc], tick: Tick | None) -> list[_Arc]:
+    """Backward pruning: keep the arcs from which a UAV can still be at the station after slot T."""
+    t_end = len(layers) - 2
     alive: list[set[int]] = [set() for _ in layers]
     alive[-1] = {i for s, i in layers[-1].items() if s[0] == 0}
-    by_t: list[list[tuple[int, int, int, int, int, int]]] = [[] for _ in range(t_end + 1)]
+    by_t: list[list[_Arc]] = [[] for _ in range(t_end + 1)]
     for arc in arcs:
         by_t[arc[0]].append(arc)
-    kept: list[tuple[int, int, int, int, int, int]] = []
+    kept: list[_Arc] = []
     for t in range(t_end, -1, -1):
         for arc in by_t[t]:
             if arc[5] in alive[t + 1]:
@@ -246,7 +263,7 @@ def build_network(
                 kept.append(arc)
         if tick is not None:
             tick(f"pruning slot {t} of {t_end}")
-    return _assemble(instance, en, layers, kept, periodic=False, tick=tick)
+    return kept
 
 
 def _periodic(
