@@ -22,8 +22,6 @@ from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.optimize import Bounds, LinearConstraint, milp
 
 from ..discretize import as_slotted
 from ..energy import fits
@@ -261,6 +259,10 @@ def _periodic_result(
 def solve_partition(items: int, columns: list[tuple[int, ...]], costs: list[float]) -> list[int]:
     """Indices of the columns (subsets of 1..items) that cover every item
     exactly once at least total cost; raises HeuristicFailed if none does."""
+    # scipy loads here: the size guard imports the registry whenever an instance is read
+    import scipy.sparse as sp
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
     if not columns:
         raise HeuristicFailed("no cycle can be flown while covering each of its subareas one slot")
     index = np.array([j - 1 for col in columns for j in col], dtype=np.int64)
