@@ -93,3 +93,17 @@ def test_estimate_is_the_formula_of_before(mode, n, horizon, battery, cover, mov
     assert (est.rows, est.cells) == _estimate_before_the_heuristics_declared_their_sizes(inst)
     assert est.run_slots == run_slots(horizon, mode) and est.timeline_slots == est.run_slots + tc
     assert est.matrix_entries == (n + 1) ** 2 and est.slots == inst.slots
+
+
+def test_the_size_guard_asks_the_registry_without_loading_scipy():
+    """Every read runs the guard, which imports the heuristics: that must stay cheap."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from uavmilp import uniform_instance; from uavmilp.limits import check_size;"
+        "check_size(uniform_instance(2, 24, 10));"
+        "print('uavmilp.heuristics' in sys.modules, 'scipy.optimize' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["True", "False"]
