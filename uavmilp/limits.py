@@ -419,7 +419,7 @@ def estimate_size(instance: SlottedInstance) -> SizeEstimate:
 
 def _estimate(instance: SlottedInstance) -> tuple[SizeEstimate, str]:
     """The estimate and the name of the heuristic that needs the most cells."""
-    from .heuristics import size  # function level: the heuristics import this module's importers
+    from .heuristics import size  # in the function: the heuristics import the readers, which import this module
 
     n, tc = instance.subareas, instance.charge_slots
     run = run_slots(instance.horizon, instance.mode)
