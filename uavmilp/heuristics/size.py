@@ -33,7 +33,10 @@ def heaviest(instance: SlottedInstance) -> tuple[str, int]:
     """
     best = ("", 0)
     for name, heuristic in _registry.items():
-        cells = int(heuristic.estimate_cells(instance))
+        estimate = getattr(heuristic, "estimate_cells", None)
+        if estimate is None:  # a heuristic written before estimate_cells: it adds nothing to the guard
+            continue
+        cells = int(estimate(instance))
         if cells > best[1] or not best[0]:
             best = (name, cells)
     return best
