@@ -1,0 +1,149 @@
+"""The sortie formulation: its LP equals the aggregated network's LP, its bounds
+never exceed a verified fleet, its schedules verify, and pricing honours the
+energy tolerance exactly."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uavmilp import SlottedInstance, instance_from_dict, solve, uniform_instance, verify
+from uavmilp.bounds import combinatorial_bound
+from uavmilp.energy import tolerance
+from uavmilp.generate import generate
+from uavmilp.milp.aggregated import matrix_from_network
+from uavmilp.milp.highs import lp_bound
+from uavmilp.milp.network import build_network
+from uavmilp.milp.sortie import Flight, Master, Pricer, Sortie, decode, flight_energy_left, flights_of
+from uavmilp.progress import silent
+from uavmilp.schedule import COVER, MOVE
+
+from ..fixtures import TINY_INSTANCE_DATA
+
+
+def _mixed() -> SlottedInstance:
+    """3 subareas with their own cover energies and fractional move energies, Tc = 1."""
+    move = [[0, 1.1, 1.3, 0.7], [1.1, 0, 0.4, 0.9], [1.3, 0.4, 0, 0.6], [0.7, 0.9, 0.6, 0]]
+    return SlottedInstance(3, 11, 6.3, [0, 0.9, 1.7, 1.2], move, 1, name="mixed-3")
+
+
+CASES = [
+    instance_from_dict(TINY_INSTANCE_DATA),
+    uniform_instance(2, 8, 5, 1, 1, 1),
+    uniform_instance(3, 12, 10, 1, 1, 2),
+    uniform_instance(2, 9, 4.5, 1.5, 0.75, 0),  # Tc = 0: full again on arrival
+    generate("line", n=3, horizon=12),
+    generate("grid", rows=2, cols=2, horizon=12),
+    generate("random", n=4, seed=1, horizon=12),
+    _mixed(),
+]
+
+
+def _network_lp(inst: SlottedInstance) -> float:
+    value = lp_bound(matrix_from_network(build_network(inst), 0, None), math.inf, None, silent())
+    assert value is not None
+    return value
+
+
+def _run(inst: SlottedInstance, **kw):
+    warm = solve(inst, "spares").schedule
+    bound = combinatorial_bound(inst)
+    assert bound is not None
+    out = Sortie(**kw).solve(inst, fleet_bound=bound, warm=warm, time_limit_s=60, progress=silent())
+    return warm, out
+
+
+@pytest.mark.parametrize("inst", CASES, ids=lambda i: i.name)
+def test_sortie_lp_equals_the_network_lp(inst):
+    warm, out = _run(inst)
+    assert out.closed and out.lp_value is not None
+    assert out.lp_value == pytest.approx(_network_lp(inst), abs=1e-6)
+    assert out.bound is not None and out.bound <= warm.fleet
+    assert out.lagrangian_bound is not None and out.lagrangian_bound <= out.lp_value + 1e-6
+    assert out.schedule is not None and verify(inst, out.schedule).ok
+    assert out.schedule.fleet <= warm.fleet
+
+
+def test_without_a_warm_start_artificial_columns_make_it_feasible():
+    inst = generate("line", n=3, horizon=12)
+    bound = combinatorial_bound(inst)
+    out = Sortie().solve(inst, fleet_bound=bound, warm=None, time_limit_s=60, progress=silent())
+    assert out.closed and out.lp_value == pytest.approx(_network_lp(inst), abs=1e-6)
+    assert out.schedule is not None and verify(inst, out.schedule).ok
+
+
+def test_master_duals_price_the_seed_columns_at_zero_or_more():
+    """HiGHS's dual signs as the pricing reads them: reduced cost = sum of busy prices - cover duals."""
+    inst = generate("grid", rows=2, cols=2, horizon=12)
+    flights = flights_of(solve(inst, "spares").schedule)
+    m = Master(inst)
+    m.add(flights)
+    lp = m.solve_lp(math.inf)
+    assert lp is not None
+    _, pi, w = lp
+    col_dual = np.asarray(m.h.getSolution().col_dual)
+    for k, f in enumerate(flights):
+        rc = sum(w[t] for t in range(f.depart, f.busy_until(inst) + 1)) - sum(pi[j, t] for j, t in f.covers)
+        assert rc == pytest.approx(col_dual[k + 1], abs=1e-7)
+        assert rc >= -1e-7
+
+
+@pytest.mark.parametrize("below, allowed", [(0.5, True), (2.0, False)])
+def test_pricing_honours_the_tolerance_edge(below, allowed):
+    """A sortie out, three covers, home, with E short of its energy by ``below``·ε:
+    ending at -ε/2 is allowed (the pricing finds it), at -2ε it is not."""
+    e_need = 5.0  # move 1 + 3 covers + move 1
+    battery = e_need / (1 + 1e-9 * below)  # E - 5 = -below·1e-9·E = -below·ε
+    inst = uniform_instance(1, 4, battery, 1.0, 1.0, 0, name="edge")  # cover slots 1..3, home in 4
+    f = Flight(0, 4, ((MOVE, 0, 1), (COVER, 1, 0), (COVER, 1, 0), (COVER, 1, 0), (MOVE, 1, 0)))
+    left = flight_energy_left(inst, f)
+    assert left == pytest.approx(-below * tolerance(battery), rel=1e-3)
+    pi = np.zeros((2, 5))
+    pi[1, 1:4] = 1.0  # each cover of slots 1..3 is worth 1; busy slots are free
+    pr = Pricer(inst).run(pi, np.zeros(5), limit=10)
+    best = min(pr.rcs) if pr.rcs else math.inf
+    assert (best == pytest.approx(-3.0)) is allowed
+    assert (f in pr.flights) is allowed
+    schedule = decode(inst, [f])
+    assert verify(inst, schedule).ok is allowed
+
+
+def test_decode_uses_as_many_uavs_as_sorties_busy_at_once():
+    inst = uniform_instance(1, 9, 3, 1, 1, 1)
+    out_home = ((MOVE, 0, 1), (COVER, 1, 0), (MOVE, 1, 0))
+    flights = [Flight(0, 2, out_home), Flight(4, 6, out_home), Flight(2, 4, out_home)]
+    s = decode(inst, flights)
+    # [0, 3] and [4, 7] share a UAV; [2, 5] overlaps both.
+    assert s.fleet == 2
+    assert sorted(flights_of(s), key=lambda f: f.depart) == sorted(flights, key=lambda f: f.depart)
+
+
+def test_interrupt_returns_what_it_has(monkeypatch):
+    inst = generate("grid", rows=2, cols=2, horizon=12)
+    calls = {"n": 0}
+    real = Pricer.run
+
+    def stop_on_third(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(Pricer, "run", stop_on_third)
+    _, out = _run(inst, farley_every=0)
+    assert out.interrupted and "interrupted" in out.message
+    assert out.iterations == 3 and not out.closed and out.lp_value is None
+
+
+def test_time_limit_is_respected():
+    inst = generate("grid", rows=3, cols=3, horizon=36)
+    warm = solve(inst, "spares").schedule
+    import time
+
+    t0 = time.perf_counter()
+    out = Sortie().solve(inst, fleet_bound=combinatorial_bound(inst), warm=warm, time_limit_s=0.5, progress=silent())
+    assert time.perf_counter() - t0 < 0.5 + 2.0
+    if out.bound is not None:
+        assert out.bound <= warm.fleet
