@@ -132,7 +132,7 @@ def test_interrupt_returns_what_it_has(monkeypatch):
         return real(self, *a, **k)
 
     monkeypatch.setattr(Pricer, "run", stop_on_third)
-    _, out = _run(inst, farley_every=0)
+    _, out = _run(inst, farley_every=0, smoothing=0.0, uniform_center=False)
     assert out.interrupted and "interrupted" in out.message
     assert out.iterations == 3 and not out.closed and out.lp_value is None
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import highspy
 import numpy as np
 
+from ..bounds import sortie_cover_cap
 from ..energy import tolerance
 from ..instance import SlottedInstance
 from ..progress import Progress
@@ -147,7 +148,9 @@ class Pricer:
         self.step = step
         self.depart_b = self.full - self.move[0, 1:]
 
-    def run(self, cover_dual: np.ndarray, busy_w: np.ndarray, limit: int, deadline: float = math.inf) -> Pricing:
+    def run(
+        self, cover_dual: np.ndarray, busy_w: np.ndarray, limit: int, deadline: float = math.inf, per_key: int = 1
+    ) -> Pricing:
         """Price every sortie.
 
         Parameters
@@ -157,8 +160,8 @@ class Pricer:
         busy_w
             (T+1,): the price of one busy UAV in slot t (minus the busy row's dual, >= 0).
         limit
-            Return at most this many negative reduced cost sorties (the best per
-            arrival slot and last subarea first).
+            Return at most this many negative reduced cost sorties, the most negative first,
+            at most ``per_key`` of them per arrival slot and last subarea.
         deadline
             ``time.perf_counter()`` past which :class:`OutOfTimeInPricing` is raised.
         """
@@ -244,12 +247,12 @@ class Pricer:
         neg = np.nonzero(erc < -RC_TOL)[0]
         neg = neg[np.argsort(erc[neg], kind="stable")]
         chosen: list[int] = []
-        seen: set[tuple[int, int]] = set()
+        seen: dict[tuple[int, int], int] = {}
         for i in neg:
             key = (int(et[i]), int(el[i]))
-            if key in seen:
+            if seen.get(key, 0) >= per_key:
                 continue
-            seen.add(key)
+            seen[key] = seen.get(key, 0) + 1
             chosen.append(int(i))
             if len(chosen) >= limit:
                 break
@@ -307,6 +310,8 @@ class Master:
         h.addCol(1.0, 0.0, math.inf, len(busy), busy, -np.ones(len(busy)))
         h.setOptionValue("dual_feasibility_tolerance", 1e-9)
         h.setOptionValue("primal_feasibility_tolerance", 1e-9)
+        # New columns leave the basis primal feasible: the primal simplex goes on from it.
+        h.setOptionValue("simplex_strategy", 4)
         self.columns = 1  # HiGHS columns so far
 
     def cover_row(self, j: int, t: int) -> int:
@@ -342,9 +347,14 @@ class Master:
         self.columns += k
         return k
 
-    def solve_lp(self, time_limit_s: float) -> tuple[float, np.ndarray, np.ndarray] | None:
-        """(objective, cover duals (N+1, T+1), busy prices w (T+1,)) or None if the LP did not finish."""
+    def solve_lp(self, time_limit_s: float, central: bool = False) -> tuple[float, np.ndarray, np.ndarray] | None:
+        """(objective, cover duals (N+1, T+1), busy prices w (T+1,)) or None if the LP did not finish.
+
+        ``central``: HiGHS's interior point method without crossover, whose duals lie inside the
+        optimal dual face instead of at one of its vertices (the master is highly degenerate)."""
         h = self.h
+        h.setOptionValue("solver", "ipm" if central else "simplex")
+        h.setOptionValue("run_crossover", "off" if central else "on")
         h.setOptionValue("time_limit", max(1e-3, float(time_limit_s)) if math.isfinite(time_limit_s) else math.inf)
         h.run()
         if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
@@ -362,6 +372,12 @@ class Master:
             return False
         x = np.asarray(self.h.getSolution().col_value)
         return bool(x[self.artificial].max() > 1e-9)
+
+
+def reduced_cost(instance: SlottedInstance, flight: Flight, pi: np.ndarray, w: np.ndarray) -> float:
+    """A sortie's reduced cost: the busy prices of the slots it keeps a UAV busy minus its cover duals."""
+    busy = float(np.sum(w[flight.depart : flight.busy_until(instance) + 1]))
+    return busy - float(sum(pi[j, t] for j, t in flight.covers))
 
 
 def lagrangian_bound(
@@ -476,11 +492,19 @@ class Sortie:
         columns_per_iteration: int = 200,
         farley_every: int = 5,
         mip_share: float = 0.2,
+        smoothing: float = 0.5,
+        uniform_center: bool = True,
+        central: bool = False,
+        per_key: int = 1,
         threads: int | None = None,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
         self.mip_share = mip_share
+        self.smoothing = smoothing
+        self.uniform_center = uniform_center
+        self.central = central
+        self.per_key = per_key
         self.threads = threads
 
     def unsupported(self, instance: SlottedInstance) -> str | None:
@@ -573,30 +597,58 @@ class _Run:
             master.add_artificial(float(inst.subareas * (inst.horizon - 1) + 1))
         pricer = Pricer(inst)
         progress.say(f"sortie: master with {master.rows} rows, {len(master.flights)} seed sorties")
+        alpha = form.smoothing
+        center: tuple[np.ndarray, np.ndarray] | None = None  # the duals of the best Lagrangian bound so far
+        center_value = -math.inf
+        if form.uniform_center:
+            center, center_value = self.uniform_center(pricer)
         while True:
             if self.left(self.cg_deadline) <= 0:
                 self.message = "time limit during column generation"
                 return
             t = time.perf_counter()
-            lp = master.solve_lp(self.left(self.cg_deadline))
+            lp = master.solve_lp(self.left(self.cg_deadline), central=form.central)
             self.master_s += time.perf_counter() - t
             if lp is None:
-                self.message = "the master LP did not finish"
+                status = master.h.modelStatusToString(master.h.getModelStatus())
+                self.message = f"the master LP did not finish ({status})"
                 return
             value, pi, w = lp
             self.iterations += 1
-            t = time.perf_counter()
-            try:
-                pr = pricer.run(pi, w, form.columns_per_iteration, self.cg_deadline)
-            except OutOfTimeInPricing:
+            # Wentges smoothing: price at a convex combination of the best-bound duals and the
+            # master's; when that finds nothing that prices out at the master's duals (a mispricing),
+            # move towards the master's duals until, at weight 0, pricing is exact for them.
+            step = 0
+            while True:
+                a_k = 0.0 if center is None else max(0.0, 1.0 - (step + 1) * (1.0 - alpha))
+                if a_k > 0 and center is not None:
+                    p_sep, w_sep = a_k * center[0] + (1 - a_k) * pi, a_k * center[1] + (1 - a_k) * w
+                else:
+                    p_sep, w_sep = pi, w
+                t = time.perf_counter()
+                try:
+                    pr = pricer.run(p_sep, w_sep, form.columns_per_iteration, self.cg_deadline, form.per_key)
+                except OutOfTimeInPricing:
+                    self.pricing_s += time.perf_counter() - t
+                    self.message = "time limit during pricing"
+                    return
                 self.pricing_s += time.perf_counter() - t
-                self.message = "time limit during pricing"
-                return
-            self.pricing_s += time.perf_counter() - t
-            self.labels = pr.labels
-            self.note_bound(pi, w, pr.min_rc)
-            added = master.add(pr.flights)
-            if pr.min_rc >= -RC_TOL or added == 0:
+                self.labels = pr.labels
+                bound_here = self.note_bound(p_sep, w_sep, pr.min_rc)
+                if bound_here > center_value:
+                    center, center_value = (p_sep, w_sep), bound_here
+                good = [f for f in pr.flights if reduced_cost(inst, f, pi, w) < -RC_TOL]
+                added = master.add(good)
+                if added or a_k == 0.0:
+                    break
+                step += 1
+            if a_k == 0.0 and (pr.min_rc >= -RC_TOL or added == 0):
+                if form.central:  # the value at a vertex, by the simplex method from the interior point
+                    final = master.solve_lp(self.left(self.cg_deadline))
+                    if final is None:
+                        self.message = "pricing closed, but the final simplex solve did not finish"
+                        return
+                    value = final[0]
                 if master.artificial_in_use():
                     self.message = "pricing closed with artificial columns in use: the instance may be infeasible"
                 else:
@@ -606,23 +658,55 @@ class _Run:
                 progress.say(f"sortie: LP {value:.6f} closed after {self.iterations} iterations")
                 return
             if form.farley_every and self.iterations % form.farley_every == 0:
-                self.farley(pricer, pi, w, pr)
+                self.farley(pricer, p_sep, w_sep, pr, pi, w)
             progress.maybe(
                 f"sortie: iteration {self.iterations}: LP {value:.4f}, least reduced cost {pr.min_rc:.3g}, "
-                f"bound {self.lagr if self.lagr is not None else float('nan'):.4f}, {len(master.flights)} columns, "
+                f"bound {self.lagr if self.lagr is not None else float('nan'):.4f} (centre {center_value:.4f}), "
+                f"{len(master.flights)} columns, "
                 f"{pr.labels} labels",
                 every_s=2.0,
             )
 
-    def note_bound(self, pi: np.ndarray, w: np.ndarray, rho: float) -> None:
-        """Record the Lagrangian bound for these duals and a valid rho."""
+    def uniform_center(self, pricer: Pricer) -> tuple[tuple[np.ndarray, np.ndarray] | None, float]:
+        """The duals of the capacity argument of docs/bounds.md: every slot's busy UAV priced
+        1 / (T+1), every cover C... priced so that a full sortie breaks even; and their bound."""
+        inst = self.inst
+        cap = sortie_cover_cap(inst)
+        if cap < 1:
+            return None, -math.inf
+        horizon = inst.horizon
+        w = np.full(horizon + 1, 1.0 / (horizon + 1))
+        pi = np.zeros((inst.subareas + 1, horizon + 1))
+        pi[1:, 1:horizon] = (cap + inst.charge_slots + 2) / (cap * (horizon + 1))
+        t = time.perf_counter()
+        pr = pricer.run(pi, w, 1, self.cg_deadline)
+        self.pricing_s += time.perf_counter() - t
+        ratios = [rc / len(f.covers) for f, rc in zip(pr.flights, pr.rcs) if f.covers]
+        theta = min(ratios) if ratios else 0.0
+        value = self.note_bound(pi, w, pr.min_rc)
+        if theta < 0:
+            pi[1:, 1:horizon] += theta  # the least cover price at which no sortie prices out, if the best is exact
+            value = max(value, self.dinkelbach(pricer, pi, w))
+        return (pi, w), value
+
+    def dinkelbach(self, pricer: Pricer, pi: np.ndarray, w: np.ndarray) -> float:
+        t = time.perf_counter()
+        pr = pricer.run(pi, w, 1, self.cg_deadline)
+        self.pricing_s += time.perf_counter() - t
+        return self.note_bound(pi, w, pr.min_rc)
+
+    def note_bound(self, pi: np.ndarray, w: np.ndarray, rho: float) -> float:
+        """Record the Lagrangian bound for these duals and a valid rho; returns it."""
         if not math.isfinite(rho):
-            return
+            return -math.inf
         value = lagrangian_bound(self.inst, pi, w, rho, float(self.fleet_bound), self.upper)
         if math.isfinite(value) and (self.lagr is None or value > self.lagr):
             self.lagr = value
+        return value
 
-    def farley(self, pricer: Pricer, pi: np.ndarray, w: np.ndarray, pr: Pricing) -> None:
+    def farley(
+        self, pricer: Pricer, pi: np.ndarray, w: np.ndarray, pr: Pricing, pi_out: np.ndarray, w_out: np.ndarray
+    ) -> None:
         """One Dinkelbach step for min rc_s / |covers(s)|: price at theta = the best ratio found.
 
         g(theta) = min_s rc_s - theta |covers(s)| (pricing with every cover dual
@@ -643,9 +727,7 @@ class _Run:
         self.pricing_s += time.perf_counter() - t
         self.note_bound(pi, w, theta + min(g.min_rc, 0.0))
         assert self.master is not None
-        self.master.add(
-            [f for f, rc in zip(g.flights, g.rcs) if rc + theta * len(f.covers) < -RC_TOL]  # true reduced cost
-        )
+        self.master.add([f for f in g.flights if reduced_cost(self.inst, f, pi_out, w_out) < -RC_TOL])
 
     def integer(self) -> None:
         """The restricted master as a MIP (columns integral), started from the warm schedule."""
