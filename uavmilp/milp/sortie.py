@@ -496,6 +496,7 @@ class Sortie:
         uniform_center: bool = True,
         central: bool = False,
         per_key: int = 1,
+        mip: bool = True,
         threads: int | None = None,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
@@ -505,6 +506,7 @@ class Sortie:
         self.uniform_center = uniform_center
         self.central = central
         self.per_key = per_key
+        self.mip = mip
         self.threads = threads
 
     def unsupported(self, instance: SlottedInstance) -> str | None:
@@ -580,7 +582,7 @@ class _Run:
             return self.outcome("the sortie formulation supports horizon mode only")
         try:
             self.generate()
-            if self.left() > 0:
+            if self.left() > 0 and self.form.mip:
                 self.integer()
             else:
                 self.message = self.message or "time limit"

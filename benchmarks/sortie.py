@@ -1,0 +1,162 @@
+"""The sortie formulation (column generation) on the paper's instances and against the network LP.
+
+    python benchmarks/sortie.py [--time-limit 600] [--open-time-limit 300] [--sections 1,2,3]
+
+1. ``instances/paper-4x4.json`` (Table II, discretised: 16 subareas, T = 193):
+   the column generation's LP value (when pricing closes), its Lagrangian bound,
+   the bound they prove, the restricted master's schedule, columns, iterations
+   and the seconds in pricing, master LP and MIP; beside it the combinatorial
+   bound and the warm start (``spares``).
+2. The two open rows of the paper figures, ``uavmilp generate table2
+   --battery-wh 990`` (fig. 4) and ``--charge-min 10`` (fig. 6): does the
+   sortie bound narrow the gap between the combinatorial bound and the best
+   heuristic schedule (best of ``spares`` and ``cle``)?
+3. Slotted families of ``benchmarks/exact_scale.py`` (line-6-T36, grid-3x3-T36,
+   random-8-s1-T36): the sortie LP value against the aggregated network's LP
+   value (``uavmilp.milp.highs.lp_bound`` on the exact network), both timed in
+   this process.
+
+Every schedule is verified. Times are wall-clock seconds on the machine that ran them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from uavmilp import physical_from_dict, read_instance, solve, verify
+from uavmilp.bounds import combinatorial_bound
+from uavmilp.discretize import as_slotted
+from uavmilp.generate import generate, table2
+from uavmilp.instance import SlottedInstance
+from uavmilp.milp.aggregated import matrix_from_network
+from uavmilp.milp.highs import lp_bound
+from uavmilp.milp.network import build_network
+from uavmilp.milp.sortie import Sortie
+from uavmilp.progress import Clock, Progress, silent
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def best_heuristic(inst: SlottedInstance):
+    """The best verified schedule of spares and cle."""
+    best = None
+    for method in ("spares", "cle"):
+        r = solve(inst, method)
+        if r.schedule is not None and r.verified and (best is None or r.schedule.fleet < best.fleet):
+            best = r.schedule
+    return best
+
+
+def sortie_row(name: str, inst: SlottedInstance, time_limit_s: float, verbose: bool) -> dict:
+    warm = best_heuristic(inst)
+    comb = combinatorial_bound(inst)
+    progress = Progress(sys.stderr, Clock()) if verbose else silent()
+    t0 = time.perf_counter()
+    out = Sortie().solve(inst, fleet_bound=comb or 0, warm=warm, time_limit_s=time_limit_s, progress=progress)
+    total = time.perf_counter() - t0
+    ok = None if out.schedule is None else verify(inst, out.schedule).ok
+    return {
+        "instance": name,
+        "N": inst.subareas,
+        "T": inst.horizon,
+        "comb. bound": comb,
+        "heuristic": None if warm is None else warm.fleet,
+        "LP (closed)": None if out.lp_value is None else round(out.lp_value, 6),
+        "Lagrangian": None if out.lagrangian_bound is None else round(out.lagrangian_bound, 4),
+        "sortie bound": out.bound,
+        "schedule": None if out.schedule is None else out.schedule.fleet,
+        "verified": ok,
+        "columns": out.columns,
+        "iterations": out.iterations,
+        "labels": out.labels,
+        "pricing s": round(out.pricing_s, 1),
+        "master s": round(out.master_s, 1),
+        "MIP s": round(out.mip_s, 1),
+        "total s": round(total, 1),
+        "message": out.message,
+    }
+
+
+def paper(time_limit_s: float, verbose: bool) -> pd.DataFrame:
+    inst = as_slotted(read_instance(ROOT / "instances" / "paper-4x4.json"))
+    return pd.DataFrame([sortie_row("paper-4x4", inst, time_limit_s, verbose)])
+
+
+def open_rows(time_limit_s: float, verbose: bool) -> pd.DataFrame:
+    rows = []
+    for name, kw in (("table2 --battery-wh 990", {"battery_wh": 990.0}), ("table2 --charge-min 10", {"charge_min": 10.0})):
+        inst = as_slotted(physical_from_dict(table2(**kw)))
+        rows.append(sortie_row(name, inst, time_limit_s, verbose))
+    return pd.DataFrame(rows)
+
+
+def families(time_limit_s: float) -> pd.DataFrame:
+    rows = []
+    for inst in (
+        generate("line", n=6, horizon=36),
+        generate("grid", rows=3, cols=3, horizon=36),
+        generate("random", n=8, seed=1, horizon=36),
+    ):
+        t0 = time.perf_counter()
+        net = build_network(inst)
+        net_lp = lp_bound(matrix_from_network(net, 0, None), math.inf, None, silent())
+        net_s = time.perf_counter() - t0
+        warm = best_heuristic(inst)
+        t0 = time.perf_counter()
+        out = Sortie(mip_share=0.0, mip=False).solve(
+            inst, fleet_bound=combinatorial_bound(inst) or 0, warm=warm, time_limit_s=time_limit_s, progress=silent()
+        )
+        cg_s = time.perf_counter() - t0  # the LP only: no restricted master MIP
+        rows.append(
+            {
+                "instance": inst.name,
+                "arcs": net.arcs,
+                "network LP": None if net_lp is None else round(net_lp, 6),
+                "network s": round(net_s, 2),
+                "sortie LP": None if out.lp_value is None else round(out.lp_value, 6),
+                "closed": out.closed,
+                "sortie s": round(cg_s, 2),
+                "ratio": round(cg_s / net_s, 2),
+                "columns": out.columns,
+                "iterations": out.iterations,
+                "pricing s": round(out.pricing_s, 2),
+                "master s": round(out.master_s, 2),
+                "|diff|": None
+                if net_lp is None or out.lp_value is None
+                else float(f"{abs(net_lp - out.lp_value):.2g}"),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--time-limit", type=float, default=600.0, help="seconds for paper-4x4 (default 600)")
+    ap.add_argument("--open-time-limit", type=float, default=300.0, help="seconds for each open row (default 300)")
+    ap.add_argument("--family-time-limit", type=float, default=120.0, help="seconds for each family (default 120)")
+    ap.add_argument("--sections", default="1,2,3", help="which tables (default 1,2,3)")
+    ap.add_argument("--verbose", action="store_true", help="progress lines on stderr")
+    args = ap.parse_args()
+    sections = {int(s) for s in args.sections.split(",")}
+    pd.set_option("display.width", 250)
+    pd.set_option("display.max_columns", 30)
+    pd.set_option("display.max_colwidth", 120)
+    if 1 in sections:
+        print("## 1. paper-4x4 (Table II, discretised)\n")
+        print(paper(args.time_limit, args.verbose).to_string(index=False), "\n", flush=True)
+    if 2 in sections:
+        print("## 2. the open rows of figs. 4 and 6\n")
+        print(open_rows(args.open_time_limit, args.verbose).to_string(index=False), "\n", flush=True)
+    if 3 in sections:
+        print("## 3. sortie LP against the network LP (exact_scale.py families)\n")
+        print(families(args.family_time_limit).to_string(index=False), flush=True)
+
+
+if __name__ == "__main__":
+    main()
