@@ -147,3 +147,11 @@ def test_time_limit_is_respected():
     assert time.perf_counter() - t0 < 0.5 + 2.0
     if out.bound is not None:
         assert out.bound <= warm.fleet
+
+
+def test_periodic_mode_is_refused_with_a_reason():
+    inst = uniform_instance(2, 8, 5, 1, 1, 1, mode="periodic")
+    form = Sortie()
+    assert form.unsupported(inst) is not None
+    out = form.solve(inst, fleet_bound=3, warm=None, time_limit_s=5, progress=silent())
+    assert out.schedule is None and out.bound is None and "horizon" in out.message
