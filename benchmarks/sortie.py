@@ -90,7 +90,8 @@ def paper(time_limit_s: float, verbose: bool) -> pd.DataFrame:
 
 def open_rows(time_limit_s: float, verbose: bool) -> pd.DataFrame:
     rows = []
-    for name, kw in (("table2 --battery-wh 990", {"battery_wh": 990.0}), ("table2 --charge-min 10", {"charge_min": 10.0})):
+    cases = (("table2 --battery-wh 990", {"battery_wh": 990.0}), ("table2 --charge-min 10", {"charge_min": 10.0}))
+    for name, kw in cases:
         inst = as_slotted(physical_from_dict(table2(**kw)))
         rows.append(sortie_row(name, inst, time_limit_s, verbose))
     return pd.DataFrame(rows)

@@ -155,3 +155,19 @@ def test_periodic_mode_is_refused_with_a_reason():
     assert form.unsupported(inst) is not None
     out = form.solve(inst, fleet_bound=3, warm=None, time_limit_s=5, progress=silent())
     assert out.schedule is None and out.bound is None and "horizon" in out.message
+
+
+def test_the_master_time_limit_counts_from_now_not_from_its_first_run():
+    """HiGHS sums its run time over every run of one instance; the master's limit is from now."""
+    inst = generate("grid", rows=2, cols=2, horizon=12)
+    m = Master(inst)
+    m.add(flights_of(solve(inst, "spares").schedule))
+    pricer = Pricer(inst)
+    for _ in range(3):
+        lp = m.solve_lp(math.inf)
+        assert lp is not None
+        m.add(pricer.run(lp[1], lp[2], 50).flights)
+    spent = m.h.getRunTime()
+    assert spent > 0
+    assert m.solve_lp(5.0) is not None
+    assert m.h.getOptionValue("time_limit") == pytest.approx(spent + 5.0)

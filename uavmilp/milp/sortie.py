@@ -355,7 +355,9 @@ class Master:
         h = self.h
         h.setOptionValue("solver", "ipm" if central else "simplex")
         h.setOptionValue("run_crossover", "off" if central else "on")
-        h.setOptionValue("time_limit", max(1e-3, float(time_limit_s)) if math.isfinite(time_limit_s) else math.inf)
+        # HiGHS compares time_limit with its run time summed over every run of this instance.
+        limit = h.getRunTime() + max(1e-3, float(time_limit_s)) if math.isfinite(time_limit_s) else math.inf
+        h.setOptionValue("time_limit", limit)
         h.run()
         if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             return None
@@ -449,7 +451,7 @@ class SortieOutcome:
         The best Lagrangian bound found (valid at every iteration), or None.
     bound
         The best proven integer bound: ceil of ``lp_value`` and ``lagrangian_bound``
-        (1e-6 tolerance); None without either.
+        (1e-6 tolerance); None without either, or when it is below 1.
     columns, iterations
         Sorties in the master at the end; column generation iterations.
     pricing_s, master_s, mip_s
@@ -753,7 +755,8 @@ class _Run:
             set_start(h, x)
         t = time.perf_counter()
         with self.progress.phase("sortie MIP", f"restricted master over {len(master.flights)} sorties"):
-            mip = solve_mip(h, self.left(), None, self.progress)
+            # solve_mip sets HiGHS's time_limit, which counts the master's earlier runs too.
+            mip = solve_mip(h, h.getRunTime() + max(1e-3, self.left()), None, self.progress)
         self.mip_s += time.perf_counter() - t
         if mip.x is None:
             self.message += f"; the restricted master MIP found no solution ({mip.highs_status})"
@@ -770,7 +773,8 @@ class _Run:
     def bound(self) -> int | None:
         cands = [ceil_bound(v) for v in (self.lp_value, self.lagr) if v is not None]
         got = [c for c in cands if c is not None]
-        return max(got) if got else None
+        best = max(got) if got else None
+        return best if best is not None and best >= 1 else None  # a bound below one UAV says nothing
 
     def outcome(self, message: str, interrupted: bool = False) -> SortieOutcome:
         return SortieOutcome(
