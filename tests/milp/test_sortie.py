@@ -170,4 +170,4 @@ def test_the_master_time_limit_counts_from_now_not_from_its_first_run():
     spent = m.h.getRunTime()
     assert spent > 0
     assert m.solve_lp(5.0) is not None
-    assert m.h.getOptionValue("time_limit") == pytest.approx(spent + 5.0)
+    assert m.h.getOptionValue("time_limit")[1] == pytest.approx(spent + 5.0)
