@@ -292,7 +292,7 @@ class Master:
     makes it feasible.
     """
 
-    def __init__(self, instance: SlottedInstance, threads: int | None = None) -> None:
+    def __init__(self, instance: SlottedInstance, threads: int | None = None, simplex_strategy: int = 4) -> None:
         self.inst = instance
         n, horizon = instance.subareas, instance.horizon
         self.n_cover = n * (horizon - 1)
@@ -311,7 +311,7 @@ class Master:
         h.setOptionValue("dual_feasibility_tolerance", 1e-9)
         h.setOptionValue("primal_feasibility_tolerance", 1e-9)
         # New columns leave the basis primal feasible: the primal simplex goes on from it.
-        h.setOptionValue("simplex_strategy", 4)
+        h.setOptionValue("simplex_strategy", simplex_strategy)
         self.columns = 1  # HiGHS columns so far
 
     def cover_row(self, j: int, t: int) -> int:
@@ -499,6 +499,7 @@ class Sortie:
         central: bool = False,
         per_key: int = 1,
         mip: bool = True,
+        simplex_strategy: int = 4,
         threads: int | None = None,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
@@ -509,6 +510,7 @@ class Sortie:
         self.central = central
         self.per_key = per_key
         self.mip = mip
+        self.simplex_strategy = simplex_strategy
         self.threads = threads
 
     def unsupported(self, instance: SlottedInstance) -> str | None:
@@ -594,7 +596,7 @@ class _Run:
 
     def generate(self) -> None:
         inst, form, progress = self.inst, self.form, self.progress
-        self.master = master = Master(inst, form.threads)
+        self.master = master = Master(inst, form.threads, form.simplex_strategy)
         if self.warm_flights:
             master.add(self.warm_flights)
         else:
