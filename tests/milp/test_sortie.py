@@ -171,3 +171,10 @@ def test_the_master_time_limit_counts_from_now_not_from_its_first_run():
     assert spent > 0
     assert m.solve_lp(5.0) is not None
     assert m.h.getOptionValue("time_limit")[1] == pytest.approx(spent + 5.0)
+
+
+def test_a_time_limit_spent_before_the_first_pricing_is_an_outcome():
+    inst = generate("grid", rows=3, cols=3, horizon=36)
+    warm = solve(inst, "spares").schedule
+    out = Sortie().solve(inst, fleet_bound=1, warm=warm, time_limit_s=1e-6, progress=silent())
+    assert not out.closed and out.lp_value is None and "time limit" in out.message

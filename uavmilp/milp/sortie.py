@@ -607,7 +607,11 @@ class _Run:
         center: tuple[np.ndarray, np.ndarray] | None = None  # the duals of the best Lagrangian bound so far
         center_value = -math.inf
         if form.uniform_center:
-            center, center_value = self.uniform_center(pricer)
+            try:
+                center, center_value = self.uniform_center(pricer)
+            except OutOfTimeInPricing:
+                self.message = "time limit during pricing"
+                return
         while True:
             if self.left(self.cg_deadline) <= 0:
                 self.message = "time limit during column generation"
