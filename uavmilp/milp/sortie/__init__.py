@@ -1,0 +1,418 @@
+"""The sortie formulation: column generation over sorties (docs/formulation.md, "The sortie formulation").
+
+A UAV always leaves the station full, so its battery is a property of one
+*sortie*, the flight from a departure to the next arrival at the station. The
+master LP chooses sorties (columns) so that every (subarea, slot) is covered
+exactly once and at most F UAVs are busy (away or charging) in any slot; the
+pricing problem is a resource-constrained shortest path over (location, slot)
+with the battery as the resource, solved exactly by labelling with dominance
+at the instance's exact energies (the verifier's own float arithmetic and
+tolerance ε = 1e-9·E, :mod:`uavmilp.energy`).
+
+What it proves: the LP value when pricing finds no negative reduced cost
+column, and at every iteration a Lagrangian (Farley-style) bound computed from
+the duals; both rounded up are lower bounds on the fleet. What it builds: an
+integer solution of the restricted master (HiGHS MIP over the generated
+columns), decoded to a :class:`~uavmilp.schedule.Schedule` by assigning
+sorties to UAVs greedily by their station times. A restricted master gives
+schedules, never bounds.
+
+Horizon mode only. Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...bounds import sortie_cover_cap
+from ...instance import SlottedInstance
+from ...progress import Progress
+from ...schedule import Schedule
+from ..highs import ceil_bound, set_start, solve_mip
+from .decode import decode
+from .flight import Flight, flight_energy_left, flights_of
+from .master import Master, lagrangian_bound, reduced_cost
+from .pricing import RC_TOL, OutOfTimeInPricing, Pricer, Pricing
+
+
+@dataclass(frozen=True)
+class SortieOutcome:
+    """What the column generation found.
+
+    Attributes
+    ----------
+    schedule
+        The restricted master's integer solution decoded (not yet verified), or None.
+    lp_value
+        The master LP value when pricing closed (proved that no column prices out), else None.
+    lagrangian_bound
+        The best Lagrangian bound found (valid at every iteration), or None.
+    bound
+        The best proven integer bound: ceil of ``lp_value`` and ``lagrangian_bound``
+        (1e-6 tolerance); None without either, or when it is below 1.
+    columns, iterations
+        Sorties in the master at the end; column generation iterations.
+    pricing_s, master_s, mip_s
+        Seconds in pricing, in the master LP, in the restricted master MIP.
+    closed
+        Pricing proved that the LP is optimal over all sorties.
+    interrupted
+        The run was stopped by KeyboardInterrupt.
+    message
+        What happened, one sentence.
+    labels
+        Labels kept by the last complete pricing run (a size measure).
+    """
+
+    schedule: Schedule | None
+    lp_value: float | None
+    lagrangian_bound: float | None
+    bound: int | None
+    columns: int
+    iterations: int
+    pricing_s: float
+    master_s: float
+    mip_s: float
+    closed: bool
+    message: str
+    interrupted: bool = False
+    labels: int = 0
+    mip_fleet: int | None = None
+
+
+class Sortie:
+    """Column generation over sorties (exact energies, no energy grid)."""
+
+    name = "sortie"
+    summary = "column generation over sorties: exact-energy LP bound, restricted-master MIP schedules (horizon mode)"
+    energy_grid = False
+
+    def __init__(
+        self,
+        columns_per_iteration: int = 200,
+        farley_every: int = 5,
+        mip_share: float = 0.2,
+        smoothing: float = 0.5,
+        uniform_center: bool = True,
+        central: bool = False,
+        per_key: int = 1,
+        mip: bool = True,
+        simplex_strategy: int = 4,
+        threads: int | None = None,
+    ) -> None:
+        self.columns_per_iteration = columns_per_iteration
+        self.farley_every = farley_every
+        self.mip_share = mip_share
+        self.smoothing = smoothing
+        self.uniform_center = uniform_center
+        self.central = central
+        self.per_key = per_key
+        self.mip = mip
+        self.simplex_strategy = simplex_strategy
+        self.threads = threads
+
+    def unsupported(self, instance: SlottedInstance) -> str | None:
+        """Why the formulation cannot take this instance, or None."""
+        if instance.mode != "horizon":
+            return "the sortie formulation supports horizon mode only"
+        return None
+
+    def solve(
+        self,
+        instance: SlottedInstance,
+        *,
+        fleet_bound: int,
+        warm: Schedule | None,
+        time_limit_s: float | None,
+        progress: Progress,
+    ) -> SortieOutcome:
+        """Generate columns until pricing closes or time runs out, then solve the restricted master as a MIP.
+
+        Parameters
+        ----------
+        instance
+            A horizon-mode slotted instance.
+        fleet_bound
+            A proven lower bound on the fleet (the combinatorial bound); the
+            MIP starts from it and the Lagrangian bound uses it.
+        warm
+            A verified schedule: its sorties seed the master (feasible from the
+            start) and it is the MIP's start. None: artificial columns.
+        time_limit_s
+            Seconds for the whole call, or None.
+        progress
+            Progress lines.
+        """
+        run = _Run(self, instance, fleet_bound, warm, time_limit_s, progress)
+        return run.go()
+
+
+class _Run:
+    """One column generation run (its state, so an interrupt can return what it has)."""
+
+    def __init__(
+        self,
+        form: Sortie,
+        instance: SlottedInstance,
+        fleet_bound: int,
+        warm: Schedule | None,
+        time_limit_s: float | None,
+        progress: Progress,
+    ) -> None:
+        self.form, self.inst, self.fleet_bound, self.warm, self.progress = form, instance, fleet_bound, warm, progress
+        self.t0 = time.perf_counter()
+        self.deadline = math.inf if time_limit_s is None else self.t0 + float(time_limit_s)
+        self.cg_deadline = math.inf if time_limit_s is None else self.t0 + float(time_limit_s) * (1.0 - form.mip_share)
+        self.upper = math.inf if warm is None else float(warm.fleet)
+        self.lp_value: float | None = None
+        self.lagr: float | None = None
+        self.closed = False
+        self.iterations = 0
+        self.pricing_s = self.master_s = self.mip_s = 0.0
+        self.labels = 0
+        self.master: Master | None = None
+        self.schedule: Schedule | None = None
+        self.mip_fleet: int | None = None
+        self.message = ""
+        self.warm_flights: list[Flight] = [] if warm is None else flights_of(warm)
+
+    def left(self, deadline: float | None = None) -> float:
+        return (self.deadline if deadline is None else deadline) - time.perf_counter()
+
+    def go(self) -> SortieOutcome:
+        if self.inst.mode != "horizon":
+            return self.outcome("the sortie formulation supports horizon mode only")
+        try:
+            self.generate()
+            if self.left() > 0 and self.form.mip:
+                self.integer()
+            else:
+                self.message = self.message or "time limit"
+        except KeyboardInterrupt:
+            return self.outcome(f"interrupted after {self.iterations} iterations", interrupted=True)
+        return self.outcome(self.message)
+
+    def generate(self) -> None:
+        inst, form, progress = self.inst, self.form, self.progress
+        self.master = master = Master(inst, form.threads, form.simplex_strategy)
+        if self.warm_flights:
+            master.add(self.warm_flights)
+        else:
+            master.add_artificial(float(inst.subareas * (inst.horizon - 1) + 1))
+        pricer = Pricer(inst)
+        progress.say(f"sortie: master with {master.rows} rows, {len(master.flights)} seed sorties")
+        alpha = form.smoothing
+        center: tuple[np.ndarray, np.ndarray] | None = None  # the duals of the best Lagrangian bound so far
+        center_value = -math.inf
+        if form.uniform_center:
+            try:
+                center, center_value = self.uniform_center(pricer)
+            except OutOfTimeInPricing:
+                self.message = "time limit during pricing"
+                return
+        while True:
+            if self.left(self.cg_deadline) <= 0:
+                self.message = "time limit during column generation"
+                return
+            t = time.perf_counter()
+            lp = master.solve_lp(self.left(self.cg_deadline), central=form.central)
+            self.master_s += time.perf_counter() - t
+            if lp is None:
+                status = master.h.modelStatusToString(master.h.getModelStatus())
+                self.message = f"the master LP did not finish ({status})"
+                return
+            value, pi, w = lp
+            self.iterations += 1
+            # Wentges smoothing: price at a convex combination of the best-bound duals and the
+            # master's; when that finds nothing that prices out at the master's duals (a mispricing),
+            # move towards the master's duals until, at weight 0, pricing is exact for them.
+            step = 0
+            while True:
+                a_k = 0.0 if center is None else max(0.0, 1.0 - (step + 1) * (1.0 - alpha))
+                if a_k > 0 and center is not None:
+                    p_sep, w_sep = a_k * center[0] + (1 - a_k) * pi, a_k * center[1] + (1 - a_k) * w
+                else:
+                    p_sep, w_sep = pi, w
+                t = time.perf_counter()
+                try:
+                    pr = pricer.run(p_sep, w_sep, form.columns_per_iteration, self.cg_deadline, form.per_key)
+                except OutOfTimeInPricing:
+                    self.pricing_s += time.perf_counter() - t
+                    self.message = "time limit during pricing"
+                    return
+                self.pricing_s += time.perf_counter() - t
+                self.labels = pr.labels
+                bound_here = self.note_bound(p_sep, w_sep, pr.min_rc)
+                if bound_here > center_value:
+                    center, center_value = (p_sep, w_sep), bound_here
+                good = [f for f in pr.flights if reduced_cost(inst, f, pi, w) < -RC_TOL]
+                added = master.add(good)
+                if added or a_k == 0.0:
+                    break
+                step += 1
+            if a_k == 0.0 and (pr.min_rc >= -RC_TOL or added == 0):
+                if form.central:  # the value at a vertex, by the simplex method from the interior point
+                    final = master.solve_lp(self.left(self.cg_deadline))
+                    if final is None:
+                        self.message = "pricing closed, but the final simplex solve did not finish"
+                        return
+                    value = final[0]
+                if master.artificial_in_use():
+                    self.message = "pricing closed with artificial columns in use: the instance may be infeasible"
+                else:
+                    self.closed = True
+                    self.lp_value = value
+                    self.message = "pricing closed: the LP is optimal over all sorties"
+                progress.say(f"sortie: LP {value:.6f} closed after {self.iterations} iterations")
+                return
+            if form.farley_every and self.iterations % form.farley_every == 0:
+                self.farley(pricer, p_sep, w_sep, pr, pi, w)
+            progress.maybe(
+                f"sortie: iteration {self.iterations}: LP {value:.4f}, least reduced cost {pr.min_rc:.3g}, "
+                f"bound {self.lagr if self.lagr is not None else float('nan'):.4f} (centre {center_value:.4f}), "
+                f"{len(master.flights)} columns, "
+                f"{pr.labels} labels",
+                every_s=2.0,
+            )
+
+    def uniform_center(self, pricer: Pricer) -> tuple[tuple[np.ndarray, np.ndarray] | None, float]:
+        """The duals of the capacity argument of docs/bounds.md: every slot's busy UAV priced
+        1 / (T+1), every cover C... priced so that a full sortie breaks even; and their bound."""
+        inst = self.inst
+        cap = sortie_cover_cap(inst)
+        if cap < 1:
+            return None, -math.inf
+        horizon = inst.horizon
+        w = np.full(horizon + 1, 1.0 / (horizon + 1))
+        pi = np.zeros((inst.subareas + 1, horizon + 1))
+        pi[1:, 1:horizon] = (cap + inst.charge_slots + 2) / (cap * (horizon + 1))
+        t = time.perf_counter()
+        pr = pricer.run(pi, w, 1, self.cg_deadline)
+        self.pricing_s += time.perf_counter() - t
+        ratios = [rc / len(f.covers) for f, rc in zip(pr.flights, pr.rcs) if f.covers]
+        theta = min(ratios) if ratios else 0.0
+        value = self.note_bound(pi, w, pr.min_rc)
+        if theta < 0:
+            pi[1:, 1:horizon] += theta  # the least cover price at which no sortie prices out, if the best is exact
+            value = max(value, self.dinkelbach(pricer, pi, w))
+        return (pi, w), value
+
+    def dinkelbach(self, pricer: Pricer, pi: np.ndarray, w: np.ndarray) -> float:
+        t = time.perf_counter()
+        pr = pricer.run(pi, w, 1, self.cg_deadline)
+        self.pricing_s += time.perf_counter() - t
+        return self.note_bound(pi, w, pr.min_rc)
+
+    def note_bound(self, pi: np.ndarray, w: np.ndarray, rho: float) -> float:
+        """Record the Lagrangian bound for these duals and a valid rho; returns it."""
+        if not math.isfinite(rho):
+            return -math.inf
+        value = lagrangian_bound(self.inst, pi, w, rho, float(self.fleet_bound), self.upper)
+        if math.isfinite(value) and (self.lagr is None or value > self.lagr):
+            self.lagr = value
+        return value
+
+    def farley(
+        self, pricer: Pricer, pi: np.ndarray, w: np.ndarray, pr: Pricing, pi_out: np.ndarray, w_out: np.ndarray
+    ) -> None:
+        """One Dinkelbach step for min rc_s / |covers(s)|: price at theta = the best ratio found.
+
+        g(theta) = min_s rc_s - theta |covers(s)| (pricing with every cover dual
+        raised by theta); then rho = theta + min(g, 0) <= rc_s / |covers(s)| for every
+        covering sortie."""
+        ratios = [rc / len(f.covers) for f, rc in zip(pr.flights, pr.rcs) if f.covers]
+        if not ratios:
+            return
+        theta = min(ratios)
+        shifted = pi.copy()
+        shifted[1:, 1 : self.inst.horizon] += theta
+        t = time.perf_counter()
+        try:
+            g = pricer.run(shifted, w, self.form.columns_per_iteration, self.cg_deadline)
+        except OutOfTimeInPricing:
+            self.pricing_s += time.perf_counter() - t
+            return
+        self.pricing_s += time.perf_counter() - t
+        self.note_bound(pi, w, theta + min(g.min_rc, 0.0))
+        assert self.master is not None
+        self.master.add([f for f in g.flights if reduced_cost(self.inst, f, pi_out, w_out) < -RC_TOL])
+
+    def integer(self) -> None:
+        """The restricted master as a MIP (columns integral), started from the warm schedule."""
+        master = self.master
+        if master is None or not master.flights:
+            return
+        h = master.h
+        cols = master.columns
+        h.changeColsIntegrality(cols, np.arange(cols, dtype=np.int32), np.ones(cols, dtype=np.uint8))
+        if master.artificial:
+            art = np.array(master.artificial, dtype=np.int32)
+            h.changeColsBounds(len(art), art, np.zeros(len(art)), np.zeros(len(art)))
+        low = max(self.fleet_bound, self.bound() or 0)
+        h.changeColBounds(0, float(low), math.inf)
+        if self.warm is not None and self.warm_flights:
+            x = np.zeros(cols)
+            index = {(f.depart, f.actions): k + 1 + len(master.artificial) for k, f in enumerate(master.flights)}
+            for f in self.warm_flights:
+                x[index[(f.depart, f.actions)]] += 1
+            x[0] = max(float(self.warm.fleet), float(low))
+            set_start(h, x)
+        t = time.perf_counter()
+        with self.progress.phase("sortie MIP", f"restricted master over {len(master.flights)} sorties"):
+            # solve_mip sets HiGHS's time_limit, which counts the master's earlier runs too.
+            mip = solve_mip(h, h.getRunTime() + max(1e-3, self.left()), None, self.progress)
+        self.mip_s += time.perf_counter() - t
+        if mip.x is None:
+            self.message += f"; the restricted master MIP found no solution ({mip.highs_status})"
+            return
+        x = np.rint(mip.x)
+        chosen: list[Flight] = []
+        offset = 1 + len(master.artificial)
+        for k, f in enumerate(master.flights):
+            chosen.extend([f] * int(x[offset + k]))
+        self.schedule = decode(self.inst, chosen)
+        self.mip_fleet = round(mip.objective) if mip.objective is not None else None
+        self.message += f"; restricted master MIP: {self.schedule.fleet} UAVs ({mip.highs_status})"
+
+    def bound(self) -> int | None:
+        cands = [ceil_bound(v) for v in (self.lp_value, self.lagr) if v is not None]
+        got = [c for c in cands if c is not None]
+        best = max(got) if got else None
+        return best if best is not None and best >= 1 else None  # a bound below one UAV says nothing
+
+    def outcome(self, message: str, interrupted: bool = False) -> SortieOutcome:
+        return SortieOutcome(
+            schedule=self.schedule,
+            lp_value=self.lp_value,
+            lagrangian_bound=self.lagr,
+            bound=self.bound(),
+            columns=0 if self.master is None else len(self.master.flights),
+            iterations=self.iterations,
+            pricing_s=round(self.pricing_s, 4),
+            master_s=round(self.master_s, 4),
+            mip_s=round(self.mip_s, 4),
+            closed=self.closed,
+            message=message,
+            interrupted=interrupted,
+            labels=self.labels,
+            mip_fleet=self.mip_fleet,
+        )
+
+
+__all__ = [
+    "Flight",
+    "Master",
+    "Pricer",
+    "Pricing",
+    "Sortie",
+    "SortieOutcome",
+    "decode",
+    "flight_energy_left",
+    "flights_of",
+    "lagrangian_bound",
+    "reduced_cost",
+]

@@ -1,0 +1,135 @@
+"""The restricted master LP in HiGHS, reduced costs, and the Lagrangian bound from any duals."""
+
+from __future__ import annotations
+
+import math
+
+import highspy
+import numpy as np
+
+from ...instance import SlottedInstance
+from ..highs import new_highs
+from .flight import Action, Flight
+
+
+class Master:
+    """The restricted master LP in HiGHS.
+
+    Column 0 is the fleet F (cost 1, -1 in every busy row); every other column
+    is one sortie (cost 0, +1 in the cover rows it covers and the busy rows of
+    the slots it keeps a UAV busy). Rows: "subarea j is covered in slot t" (= 1)
+    for j = 1..N, t = 1..T-1, then "busy UAVs in slot t <= F" for t = 0..T.
+    Without a seed, one artificial column per cover row (cost ``artificial_cost``)
+    makes it feasible.
+    """
+
+    def __init__(self, instance: SlottedInstance, threads: int | None = None, simplex_strategy: int = 4) -> None:
+        self.inst = instance
+        n, horizon = instance.subareas, instance.horizon
+        self.n_cover = n * (horizon - 1)
+        self.busy0 = self.n_cover
+        self.rows = self.n_cover + horizon + 1
+        self.flights: list[Flight] = []
+        self.keys: set[tuple[int, tuple[Action, ...]]] = set()
+        self.artificial: list[int] = []  # column ids of artificial columns
+        self.h = new_highs(threads)
+        h = self.h
+        lower = np.concatenate([np.ones(self.n_cover), np.full(horizon + 1, -math.inf)])
+        upper = np.concatenate([np.ones(self.n_cover), np.zeros(horizon + 1)])
+        h.addRows(self.rows, lower, upper, 0, np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
+        busy = np.arange(self.busy0, self.rows, dtype=np.int32)
+        h.addCol(1.0, 0.0, math.inf, len(busy), busy, -np.ones(len(busy)))
+        h.setOptionValue("dual_feasibility_tolerance", 1e-9)
+        h.setOptionValue("primal_feasibility_tolerance", 1e-9)
+        # New columns leave the basis primal feasible: the primal simplex goes on from it.
+        h.setOptionValue("simplex_strategy", simplex_strategy)
+        self.columns = 1  # HiGHS columns so far
+
+    def cover_row(self, j: int, t: int) -> int:
+        return (j - 1) * (self.inst.horizon - 1) + (t - 1)
+
+    def add_artificial(self, cost: float) -> None:
+        for r in range(self.n_cover):
+            self.h.addCol(cost, 0.0, math.inf, 1, np.array([r], np.int32), np.ones(1))
+            self.artificial.append(self.columns)
+            self.columns += 1
+
+    def column_of(self, f: Flight) -> np.ndarray:
+        cov = [self.cover_row(j, t) for j, t in f.covers if 1 <= t <= self.inst.horizon - 1]
+        busy = list(range(self.busy0 + f.depart, self.busy0 + f.busy_until(self.inst) + 1))
+        return np.array(cov + busy, dtype=np.int32)
+
+    def add(self, flights: list[Flight] | tuple[Flight, ...]) -> int:
+        """Add the flights not yet in the master; returns how many were new."""
+        new = []
+        for f in flights:
+            key = (f.depart, f.actions)
+            if key not in self.keys:
+                self.keys.add(key)
+                new.append(f)
+        if not new:
+            return 0
+        idx = [self.column_of(f) for f in new]
+        starts = np.cumsum([0] + [len(i) for i in idx[:-1]]).astype(np.int32)
+        ind = np.concatenate(idx).astype(np.int32)
+        k = len(new)
+        self.h.addCols(k, np.zeros(k), np.zeros(k), np.full(k, math.inf), len(ind), starts, ind, np.ones(len(ind)))
+        self.flights.extend(new)
+        self.columns += k
+        return k
+
+    def solve_lp(self, time_limit_s: float, central: bool = False) -> tuple[float, np.ndarray, np.ndarray] | None:
+        """(objective, cover duals (N+1, T+1), busy prices w (T+1,)) or None if the LP did not finish.
+
+        ``central``: HiGHS's interior point method without crossover, whose duals lie inside the
+        optimal dual face instead of at one of its vertices (the master is highly degenerate)."""
+        h = self.h
+        h.setOptionValue("solver", "ipm" if central else "simplex")
+        h.setOptionValue("run_crossover", "off" if central else "on")
+        # HiGHS compares time_limit with its run time summed over every run of this instance.
+        limit = h.getRunTime() + max(1e-3, float(time_limit_s)) if math.isfinite(time_limit_s) else math.inf
+        h.setOptionValue("time_limit", limit)
+        h.run()
+        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            return None
+        y = np.asarray(h.getSolution().row_dual, dtype=float)
+        n, horizon = self.inst.subareas, self.inst.horizon
+        pi = np.zeros((n + 1, horizon + 1))
+        pi[1:, 1:horizon] = y[: self.n_cover].reshape(n, horizon - 1)
+        # HiGHS: reduced cost = c - A^T y; a binding <= row of a minimisation has y <= 0.
+        w = np.maximum(0.0, -y[self.busy0 :])
+        return float(h.getInfo().objective_function_value), pi, w
+
+    def artificial_in_use(self) -> bool:
+        if not self.artificial:
+            return False
+        x = np.asarray(self.h.getSolution().col_value)
+        return bool(x[self.artificial].max() > 1e-9)
+
+
+def reduced_cost(instance: SlottedInstance, flight: Flight, pi: np.ndarray, w: np.ndarray) -> float:
+    """A sortie's reduced cost: the busy prices of the slots it keeps a UAV busy minus its cover duals."""
+    busy = float(np.sum(w[flight.depart : flight.busy_until(instance) + 1]))
+    return busy - float(sum(pi[j, t] for j, t in flight.covers))
+
+
+def lagrangian_bound(
+    instance: SlottedInstance, pi: np.ndarray, w: np.ndarray, rho: float, lower: float, upper: float
+) -> float:
+    """A lower bound on the optimal fleet from any duals (derivation: docs/formulation.md).
+
+    For cover duals ``pi`` (any sign), busy prices ``w >= 0`` and ``rho`` no more
+    than rc_s / |covers(s)| for every covering sortie s: F* >= sum(pi) +
+    N (T-1) rho + (1 - sum(w)) F*, where the last term is bounded with
+    ``lower <= F* <= upper``.
+    """
+    n, horizon = instance.subareas, instance.horizon
+    total_w = float(np.sum(w))
+    slack = 1.0 - total_w
+    f_ref = lower if slack >= 0 else upper
+    if slack < 0 and not math.isfinite(upper):
+        return -math.inf
+    return float(np.sum(pi[1:, 1:horizon])) + n * (horizon - 1) * min(rho, 0.0) + slack * f_ref
+
+
+__all__ = ["Master", "lagrangian_bound", "reduced_cost"]
