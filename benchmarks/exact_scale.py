@@ -134,7 +134,7 @@ def plain_model(inst: SlottedInstance) -> tuple[dict, np.ndarray]:
 def solve_plain(inst: SlottedInstance, time_limit: float) -> dict:
     t0 = time.perf_counter()
     model, arcs = plain_model(inst)
-    h = new_highs(threads=1)  # quiet, and safe to mix thread counts in one process
+    h = new_highs([("threads", 1)])  # quiet; each HiGHS run has its own threads
     h.setOptionValue("time_limit", max(0.1, time_limit - (time.perf_counter() - t0)))
     a, ncol = model["a"], model["a"].shape[1]
     h.passModel(

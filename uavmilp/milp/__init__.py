@@ -8,10 +8,12 @@ below; ``--formulation`` and sweep configs read the registry.
 from __future__ import annotations
 
 from .aggregated import Aggregated
-from .formulation import Formulation
+from .formulation import Formulation, OwnSearch
 from .paper import Paper
 from .params import MilpParams
+from .sortie import Sortie
 
-FORMULATIONS: dict[str, Formulation] = {f.name: f for f in (Aggregated(), Paper())}
+_ALL: tuple[Formulation | OwnSearch, ...] = (Aggregated(), Paper(), Sortie())
+FORMULATIONS: dict[str, Formulation | OwnSearch] = {f.name: f for f in _ALL}
 
-__all__ = ["FORMULATIONS", "Formulation", "MilpParams"]
+__all__ = ["FORMULATIONS", "Formulation", "MilpParams", "OwnSearch"]

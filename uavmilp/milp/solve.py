@@ -62,7 +62,7 @@ class _Run:
     progress lines."""
 
     instance: SlottedInstance
-    formulation: Formulation
+    formulation: Formulation | OwnSearch
     params: MilpParams
     options: tuple[Option, ...]
     warm: WarmStart | None
@@ -244,9 +244,11 @@ def _build(run: _Run, spec: BuildSpec, stats: MilpStats) -> tuple[BuiltModel, Mi
     """The model, or the outcome that ends the run (proof, too large, out of time)."""
     t0 = time.perf_counter()
     warm = run.warm
+    formulation = run.formulation
+    assert isinstance(formulation, Formulation), "a formulation with its own search builds no model"
     try:
         with run.progress.phase("build", f"the {spec.kind} model"):
-            model = run.formulation.build(run.instance, spec, run.progress, run.clock)
+            model = formulation.build(run.instance, spec, run.progress, run.clock)
     except NoCoverArc as exc:
         if spec.kind == "exact":
             reason = f"{exc}: no schedule can cover it"
