@@ -11,6 +11,7 @@ from uavmilp.report import (
     OLD_COLUMN_NAMES,
     REQUIRED_COLUMNS,
     code_states,
+    format_table,
     gap_table,
     latest_runs,
     markdown,
@@ -166,3 +167,59 @@ def test_readme_gap_table_is_the_committed_report():
     df = read_results(ROOT / "benchmarks" / "results" / "bench.csv")
     assert "code_state" in df.columns and not code_states(df).mixed  # one code state, recorded
     assert table == markdown(df)
+
+
+# --------------------------------------------------------------------------- --by and --format
+
+
+def by_hand_frame() -> pd.DataFrame:
+    return pd.DataFrame(BY_HAND, columns=["instance", "family", "method", "uavs", "bound", "time_s", "verified"])
+
+
+def test_gap_table_by_method_and_by_instance():
+    by_method = gap_table(by_hand_frame(), by="method").set_index("method")
+    assert list(by_method.columns) == ["runs", "mean_gap_pct", "max_gap_pct", "certified", "median_s"]
+    assert by_method.loc["sm", "mean_gap_pct"] == round((37.5 + 20.0) / 2, 2) and by_method.loc["sm", "runs"] == 2
+    by_inst = gap_table(by_hand_frame(), by="instance").set_index(["instance", "method"])
+    assert list(by_inst.columns)[:4] == ["family", "runs", "uavs", "bound"]
+    assert by_inst.loc[("a", "sm"), "uavs"] == 8 and by_inst.loc[("a", "sm"), "bound"] == 5
+    assert by_inst.loc[("a", "sm"), "mean_gap_pct"] == 37.5 and by_inst.loc[("b", "spares"), "certified"] == 1
+    assert ("b", "milp") not in by_inst.index  # unverified
+    with pytest.raises(InputError, match="by"):
+        gap_table(by_hand_frame(), by="seed")
+
+
+def test_formats_csv_and_latex():
+    t = gap_table(by_hand_frame(), by="method")
+    csv = format_table(t, "csv")
+    assert pd.read_csv(__import__("io").StringIO(csv)).equals(t)
+    tex = format_table(pd.DataFrame({"name": ["a_b & c%", None], "x": [1.5, float("nan")]}), "latex")
+    assert tex.splitlines() == [
+        "\\begin{tabular}{lr}",
+        "\\toprule",
+        "name & x \\\\",
+        "\\midrule",
+        "a\\_b \\& c\\% & 1.5 \\\\",
+        "-- & -- \\\\",
+        "\\bottomrule",
+        "\\end{tabular}",
+    ]
+    with pytest.raises(InputError, match="format"):
+        format_table(t, "html")
+
+
+def test_report_command_by_and_format(capsys):
+    path = str(ROOT / "benchmarks" / "results" / "bench.csv")
+    assert main(["report", path, "--by", "method", "--format", "csv"]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[0] == "method,runs,mean_gap_pct,max_gap_pct,certified,median_s" and "code state" not in out
+    assert main(["report", path, "--by", "instance"]) == 0
+    assert capsys.readouterr().out.count("| grid-2x2-T24") == 5  # five methods
+    assert main(["report", path, "--format", "yaml"]) == 2
+
+
+def test_readme_latex_report_is_the_committed_report():
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("--by method --format latex` prints:", 1)[1].split("```latex\n", 1)[1].split("```", 1)[0]
+    df = read_results(ROOT / "benchmarks" / "results" / "bench.csv")
+    assert block.rstrip("\n") == markdown(df, provenance=True, by="method", fmt="latex")

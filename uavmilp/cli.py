@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from . import __version__, commands_lib
 from .discretize import as_slotted, discretize
 from .errors import InputError
 from .instance import SlottedInstance
@@ -139,8 +139,12 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--fresh", action="store_true", help="start over: the old results file is moved aside")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    rp = sub.add_parser("report", help="markdown gap report of sweep results")
+    rp = sub.add_parser("report", help="gap report of sweep results (markdown, CSV or LaTeX)")
     rp.add_argument("results", help="results CSV written by `uavmilp sweep`")
+    rp.add_argument("--by", choices=("family", "instance", "method"), default="family",
+                    help="one row per family and method (default), per instance and method, or per method")  # fmt: skip
+    rp.add_argument("--format", choices=("markdown", "csv", "latex"), default="markdown",
+                    help="markdown (default), csv or a LaTeX tabular (booktabs)")  # fmt: skip
 
     pl = sub.add_parser("plot", help="Gantt chart of a schedule, a cycle map, or a figure of sweep results")
     pl.add_argument("file", help="a schedule (JSON), a physical instance (with --map) or a results CSV")
@@ -152,6 +156,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     pl.add_argument("--title", default=None, help="figure title (default: made from the input)")
     _add_limit_options(pl)
+    commands_lib.add_parsers(sub)
     return p
 
 
@@ -389,7 +394,7 @@ def _report(args: argparse.Namespace) -> int:
     from .report import markdown, read_results, report_warnings
 
     df = read_results(args.results)
-    print(markdown(df, provenance=True))
+    print(markdown(df, provenance=True, by=args.by, fmt=args.format))
     for warning in report_warnings(df):
         print(f"uavmilp: warning: {warning}", file=sys.stderr)
     return 0
@@ -434,6 +439,7 @@ _COMMANDS: dict[str, Command] = {
     "sweep": _sweep,
     "report": _report,
     "plot": _plot,
+    **commands_lib.COMMANDS,
 }
 
 if __name__ == "__main__":  # pragma: no cover

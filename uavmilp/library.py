@@ -266,7 +266,7 @@ def _large_specs() -> list[Spec]:
         {"family": "grid", "rows": 5, "cols": 5, "horizon": 36},
         {"family": "uniform-grid", "rows": 6, "cols": 6, "horizon": 36},
         {"family": "random", "n": 30, "seed": 1, "side": 5.0, "horizon": 36},
-        {"family": "grid", "rows": 7, "cols": 7, "horizon": 36},
+        {"family": "uniform-grid", "rows": 7, "cols": 7, "horizon": 36},  # grid 7x7: its corners are out of reach
         {"family": "uniform-grid", "rows": 10, "cols": 10, "horizon": 36},
     ]
     out = [Spec("large", data["name"], data) for data in (_slotted(**kw) for kw in kws)]
@@ -314,7 +314,7 @@ class Library:
 
     root: Path
     entries: tuple[Entry, ...]
-    _cache: dict[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
+    _cache: dict[tuple[str, str], Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_names", {e.instance: e for e in self.entries})
@@ -742,8 +742,8 @@ def summary(lib: Library) -> pd.DataFrame:
 
 
 def add_parser(subparsers: Any) -> None:
-    """``uavmilp lib build|update|check|table``."""
-    p = subparsers.add_parser("lib", help="the benchmark library (docs/library.md): build, update, check, table")
+    """``uavmilp lib build|update|check|path|table``."""
+    p = subparsers.add_parser("lib", help="the benchmark library (docs/library.md): build, update, check, path, table")
     sub = p.add_subparsers(dest="lib_command", required=True, metavar="ACTION")
     for name, text in (
         ("build", "solve and add the library's instances that are not in the index yet (resumable)"),
@@ -760,6 +760,7 @@ def add_parser(subparsers: Any) -> None:
             s.add_argument("--open", action="store_true", help="only the instances not yet proven optimal")
     c = sub.add_parser("check", help="check the library: every schedule verifies, optimal means bound = fleet, ...")
     c.add_argument("--library", metavar="DIR", help="library directory (default: the one that comes with uavmilp)")
+    sub.add_parser("path", help="print the directory of the library that comes with uavmilp")
     t = sub.add_parser("table", help="print the library's table")
     t.add_argument("--library", metavar="DIR", help="library directory (default: the one that comes with uavmilp)")
     t.add_argument("--format", choices=("markdown", "csv", "latex"), default="markdown", help="(default: markdown)")
@@ -789,6 +790,9 @@ def run(args: argparse.Namespace) -> int:
         )
         opt = sum(e.optimal for e in entries)
         print(f"{root}: {len(entries)} instances, {opt} optimal, {len(entries) - opt} open")
+        return 0
+    if action == "path":
+        print(default_library_path())
         return 0
     lib = read_library(args.library)
     if action == "check":

@@ -110,21 +110,40 @@ def _verified(df: pd.DataFrame) -> pd.DataFrame:
     return df[df["verified"].astype(str).str.lower() == "true"].copy()
 
 
-def gap_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Per family and method: runs, mean and max gap (%), certified runs, median seconds.
+BY = ("family", "instance", "method")
+"""What ``gap_table`` groups by (``uavmilp report --by``); each groups by method too."""
+
+FORMATS = ("markdown", "csv", "latex")
+"""Output formats of the report tables (``uavmilp report --format``)."""
+
+
+def gap_table(df: pd.DataFrame, by: str = "family") -> pd.DataFrame:
+    """Per family (or instance, or overall) and method: runs, mean and max gap (%), certified runs, median seconds.
 
     Parameters
     ----------
     df
         Results rows (old or new column names; the latest row per run counts).
         Unverified runs are left out.
+    by
+        ``family`` (rows per family and method, the default), ``instance``
+        (per instance and method, with the method's best fleet ``uavs`` and
+        the instance's best proven bound ``bound``) or ``method`` (one row per
+        method over every instance).
 
     Returns
     -------
     pandas.DataFrame
-        Sorted by family and method, numbers rounded: the same rows give the
+        Sorted by the grouping keys, numbers rounded: the same rows give the
         same table. Which code states the rows come from: `code_states`.
+
+    Raises
+    ------
+    InputError
+        For a ``by`` that is not one of `BY`.
     """
+    if by not in BY:
+        raise InputError("by", by, f"must be one of {', '.join(BY)}")
     ok = _verified(df)
     ok["uavs"] = pd.to_numeric(ok["uavs"])
     ok["time_s"] = pd.to_numeric(ok["time_s"])
@@ -137,14 +156,74 @@ def gap_table(df: pd.DataFrame) -> pd.DataFrame:
     # Instances read from files: the family is the name's leading words (grid-3x3-T36 -> grid).
     from_name = ok["instance"].astype(str).str.extract(r"^([a-z]+(?:-[a-z]+)*)", expand=False).fillna("other")
     ok["family"] = fam.where(fam != "file", from_name)
-    table = ok.groupby(["family", "method"], sort=True).agg(
+    keys = {"family": ["family", "method"], "instance": ["family", "instance", "method"], "method": ["method"]}[by]
+    extra = {"uavs": ("uavs", "min"), "bound": ("best_bound", "max")} if by == "instance" else {}
+    table = ok.groupby(keys, sort=True).agg(
         runs=("uavs", "size"),
+        **extra,
         mean_gap_pct=("gap_pct", "mean"),
         max_gap_pct=("gap_pct", "max"),
         certified=("certified_opt", "sum"),
         median_s=("time_s", "median"),
     )
     return table.round({"mean_gap_pct": 2, "max_gap_pct": 2, "median_s": 3}).reset_index()
+
+
+def format_table(table: pd.DataFrame, fmt: str = "markdown") -> str:
+    """A table as markdown (GitHub pipes), CSV or a LaTeX ``tabular`` (booktabs rules).
+
+    Parameters
+    ----------
+    table
+        Any frame; its index is left out.
+    fmt
+        One of `FORMATS`.
+
+    Returns
+    -------
+    str
+        Without a trailing newline. Missing values are empty (CSV), ``nan``
+        (markdown, as pandas writes them) or ``--`` (LaTeX).
+
+    Raises
+    ------
+    InputError
+        For a format that is not one of `FORMATS`.
+    """
+    if fmt == "markdown":
+        return str(table.to_markdown(index=False))
+    if fmt == "csv":
+        return str(table.to_csv(index=False, lineterminator="\n")).rstrip("\n")
+    if fmt == "latex":
+        return latex_tabular(table)
+    raise InputError("format", fmt, f"must be one of {', '.join(FORMATS)}")
+
+
+_LATEX_SPECIAL = {c: "\\" + c for c in "&%$#_{}"} | {"~": r"\textasciitilde{}", "^": r"\^{}", "\\": r"\textbackslash{}"}
+
+
+def _latex_cell(value: object) -> str:
+    if value is None or (isinstance(value, float) and value != value) or value is pd.NA:
+        return "--"
+    text = f"{value:g}" if isinstance(value, float) else str(value)
+    return "".join(_LATEX_SPECIAL.get(c, c) for c in text)
+
+
+def latex_tabular(table: pd.DataFrame) -> str:
+    """A frame as a LaTeX ``tabular`` with booktabs rules (``\\usepackage{booktabs}``).
+
+    Written here rather than with ``DataFrame.to_latex``, which needs jinja2,
+    not a dependency of uavmilp. Numeric columns are right-aligned, others
+    left-aligned; special characters are escaped.
+    """
+    align = "".join("r" if pd.api.types.is_numeric_dtype(table[c]) else "l" for c in table.columns)
+    lines = [f"\\begin{{tabular}}{{{align}}}", "\\toprule"]
+    lines.append(" & ".join(_latex_cell(c) for c in table.columns) + r" \\")
+    lines.append("\\midrule")
+    for row in table.itertuples(index=False):
+        lines.append(" & ".join(_latex_cell(v) for v in row) + r" \\")
+    lines += ["\\bottomrule", "\\end{tabular}"]
+    return "\n".join(lines)
 
 
 UNRECORDED = "unrecorded"
@@ -243,21 +322,27 @@ def report_warnings(df: pd.DataFrame) -> list[str]:
     return out
 
 
-def markdown(df: pd.DataFrame, *, provenance: bool = False) -> str:
-    """The gap table as markdown.
+def markdown(df: pd.DataFrame, *, provenance: bool = False, by: str = "family", fmt: str = "markdown") -> str:
+    """The gap table as markdown (or CSV, or LaTeX).
 
     Parameters
     ----------
     df
         Results rows.
     provenance
-        Add a blank line and the `CodeStates.line` below the table.
+        Add a blank line and the `CodeStates.line` below the table (a ``%``
+        comment in LaTeX; never in CSV, which stays one table).
+    by
+        The grouping of `gap_table`.
+    fmt
+        One of `FORMATS`.
 
     Returns
     -------
     str
     """
-    text: str = gap_table(df).to_markdown(index=False)
-    if provenance:
-        text += "\n\n" + code_states(df).line()
+    text = format_table(gap_table(df, by), fmt)
+    if provenance and fmt != "csv":
+        line = code_states(df).line()
+        text += "\n\n" + ("% " + line if fmt == "latex" else line)
     return text
