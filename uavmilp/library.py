@@ -299,7 +299,7 @@ def default_library_path() -> Path:
     pkg = Path(__file__).resolve().parent
     installed = pkg / "lib_data"
     if (installed / "index.csv").is_file():
-        return installed
+        return installed.resolve()  # in a checkout: instances/lib, which the link points to
     return pkg.parent / "instances" / "lib"
 
 
@@ -727,6 +727,18 @@ def library_table(lib: Library) -> pd.DataFrame:
     return out
 
 
+def tables(lib: Library, fmt: str = "markdown") -> str:
+    """What ``uavmilp lib table`` prints (and docs/library.md shows): `summary`, then `library_table`.
+
+    CSV gives the instance table alone, so that it stays one table.
+    """
+    from .report import format_table
+
+    if fmt == "csv":
+        return format_table(library_table(lib), fmt)
+    return format_table(summary(lib), fmt) + "\n\n" + format_table(library_table(lib), fmt)
+
+
 def summary(lib: Library) -> pd.DataFrame:
     """Per family: instances, optimal, open."""
     df = lib.frame()
@@ -763,7 +775,8 @@ def add_parser(subparsers: Any) -> None:
     sub.add_parser("path", help="print the directory of the library that comes with uavmilp")
     t = sub.add_parser("table", help="print the library's table")
     t.add_argument("--library", metavar="DIR", help="library directory (default: the one that comes with uavmilp)")
-    t.add_argument("--format", choices=("markdown", "csv", "latex"), default="markdown", help="(default: markdown)")
+    t.add_argument("--format", choices=("markdown", "csv", "latex"), default="markdown",
+                   help="markdown (default) or latex: the families, then the instances; csv: instances")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -803,7 +816,5 @@ def run(args: argparse.Namespace) -> int:
             opt = sum(e.optimal for e in lib.entries)
             print(f"consistent: {len(lib)} instances, {opt} optimal, every best-known schedule verifies")
         return 1 if problems else 0
-    from .report import format_table
-
-    print(format_table(library_table(lib), args.format))
+    print(tables(lib, args.format))
     return 0
