@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.util
+import io
 import json
 import shutil
 import sys
@@ -271,7 +272,7 @@ def test_lib_check_and_table_commands(copy, capsys):
     assert main(["lib", "check", "--library", str(copy)]) == 0
     assert capsys.readouterr().out.startswith("consistent: ")
     assert main(["lib", "table", "--library", str(copy), "--format", "csv"]) == 0
-    table = pd.read_csv(pd.io.common.StringIO(capsys.readouterr().out))
+    table = pd.read_csv(io.StringIO(capsys.readouterr().out))
     assert len(table) == len(read_library(copy)) and {"best_known", "bound", "status"} <= set(table.columns)
     edit_index(copy, table["instance"][0], uavs=1)
     assert main(["lib", "check", "--library", str(copy)]) == 1
@@ -318,3 +319,37 @@ def test_license_and_citation_files():
     cff = (ROOT / "CITATION.cff").read_text()
     assert "cff-version: 1.2.0" in cff and f"version: {uavmilp.__version__}" in cff and "license: MIT" in cff
     assert LIBRARY_FORMAT in cff
+
+
+def test_docs_library_shows_the_committed_tables(lib):
+    from uavmilp.library import tables
+
+    text = (ROOT / "docs" / "library.md").read_text()
+    section = text.split("\n## The instances\n", 1)[1]
+    assert tables(lib, "markdown") in section
+    n, opt = len(lib), sum(e.optimal for e in lib.entries)
+    assert f"{n} instances, {opt} certified optimal" in section
+
+
+def test_every_committed_instance_file_is_its_spec(lib):
+    from uavmilp.library import same_instance_file
+
+    specs = {s.name: s for s in library_specs()}
+    for e in lib.entries:
+        assert specs[e.instance].family == e.family
+        assert same_instance_file(LIB / e.file, specs[e.instance]), e.instance
+
+
+def test_an_edited_instance_file_is_not_re_solved(tmp_path, schedules):
+    calls = []
+
+    def solver(inst, limit):
+        calls.append(inst.name)
+        return attempt(uavmilp.solve(inst, "sm").schedule, 2, "combinatorial", "sm")
+
+    update_library(tmp_path, specs=[SPEC], solver=solver)
+    data = json.loads((tmp_path / "bench" / "tiny.json").read_text()) | {"battery": 5}
+    (tmp_path / "bench" / "tiny.json").write_text(json.dumps(data))
+    out = io.StringIO()
+    update_library(tmp_path, specs=[SPEC], solver=solver, resolve=True, log=out)
+    assert calls == ["tiny"] and "differs" in out.getvalue()

@@ -644,6 +644,9 @@ def update_library(
         old = current.get(spec.name)
         if (old is None and not add_missing) or (old is not None and not resolve):
             continue
+        if old is not None and not same_instance_file(root / old.file, spec):
+            _say(log, f"{spec.name}: its file differs from the library's definition; not re-solved (rebuild it)")
+            continue
         inst = spec.parse()
         slotted = as_slotted(inst)
         attempt = solver(inst, time_limit_s)
@@ -661,6 +664,14 @@ def update_library(
         what = "; ".join(notes) if notes else ("added" if old is None else "no improvement")
         _say(log, f"{spec.name}: {entry.status} {entry.uavs} [{entry.bound}] {attempt.time_s:.1f} s; {what}")
     return list(current.values())
+
+
+def same_instance_file(path: Path, spec: Spec) -> bool:
+    """True when the instance file holds exactly the spec's mapping (an entry's bound belongs to its file)."""
+    try:
+        return bool(json.loads(path.read_text(encoding="utf-8")) == json.loads(json.dumps(spec.data)))
+    except (OSError, ValueError):
+        return False
 
 
 def _say(log: IO[str] | None, line: str) -> None:
