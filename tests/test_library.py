@@ -353,3 +353,19 @@ def test_an_edited_instance_file_is_not_re_solved(tmp_path, schedules):
     out = io.StringIO()
     update_library(tmp_path, specs=[SPEC], solver=solver, resolve=True, log=out)
     assert calls == ["tiny"] and "differs" in out.getvalue()
+
+
+def test_the_budget_stops_starting_instances(tmp_path, schedules):
+    calls = []
+
+    def solver(inst, limit):
+        calls.append(inst.name)
+        return attempt(uavmilp.solve(inst, "sm").schedule, 2, "combinatorial", "sm")
+
+    other = Spec("bench", "other", uniform_instance(3, 10, 6, 1, 1, 1, name="other").to_dict())
+    out = io.StringIO()
+    update_library(tmp_path, specs=[SPEC, other], solver=solver, budget_s=0, log=out)
+    assert calls == [] and "budget of 0 s is spent: tiny and the rest wait" in out.getvalue()
+    update_library(tmp_path, specs=[SPEC, other], solver=solver, budget_s=3600)
+    assert calls == ["tiny", "other"]
+    assert main(["lib", "update", "--library", str(tmp_path), "--budget", "-1"]) == 2

@@ -599,6 +599,7 @@ def update_library(
     specs: Sequence[Spec] | None = None,
     solver: Solver | None = None,
     log: IO[str] | None = None,
+    budget_s: float | None = None,
 ) -> list[Entry]:
     """Add missing instances and (with ``resolve``) re-solve existing ones; entries only improve.
 
@@ -625,6 +626,8 @@ def update_library(
         ``solver(instance, time_limit_s) -> Attempt`` (default: :func:`solve_attempt`).
     log
         A stream for one line per instance.
+    budget_s
+        Start no instance after this many seconds of the whole run (None: no budget).
 
     Returns
     -------
@@ -635,6 +638,7 @@ def update_library(
     root.mkdir(parents=True, exist_ok=True)
     specs = library_specs() if specs is None else list(specs)
     solver = solver or solve_attempt
+    started = time.perf_counter()
     current: dict[str, Entry] = {}
     if (root / "library.json").exists():
         current = {e.instance: e for e in read_library(root).entries}
@@ -644,6 +648,9 @@ def update_library(
         old = current.get(spec.name)
         if (old is None and not add_missing) or (old is not None and not resolve):
             continue
+        if budget_s is not None and time.perf_counter() - started > budget_s:
+            _say(log, f"the budget of {budget_s:g} s is spent: {spec.name} and the rest wait for the next run")
+            break
         if old is not None and not same_instance_file(root / old.file, spec):
             _say(log, f"{spec.name}: its file differs from the library's definition; not re-solved (rebuild it)")
             continue
@@ -779,6 +786,8 @@ def add_parser(subparsers: Any) -> None:
         s.add_argument("--threads", type=int, default=1, metavar="N", help="HiGHS threads (default: %(default)s)")
         s.add_argument("--only", action="append", default=[], metavar="PREFIX",
                        help="only instances whose name starts with PREFIX (repeatable)")  # fmt: skip
+        s.add_argument("--budget", type=float, default=None, metavar="S",
+                       help="start no instance after S seconds of the whole run (default: none)")  # fmt: skip
         if name == "update":
             s.add_argument("--open", action="store_true", help="only the instances not yet proven optimal")
     c = sub.add_parser("check", help="check the library: every schedule verifies, optimal means bound = fleet, ...")
@@ -798,6 +807,8 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--time-limit", args.time_limit, "must be a number of seconds > 0")
         if args.threads < 1:
             raise InputError("--threads", args.threads, "must be >= 1")
+        if args.budget is not None and not (args.budget >= 0 and math.isfinite(args.budget)):
+            raise InputError("--budget", args.budget, "must be a number of seconds >= 0")
         root = _root(args.library) if args.library else default_library_path()
         names = None
         if action == "update" and args.open and (root / "library.json").exists():
@@ -811,6 +822,7 @@ def run(args: argparse.Namespace) -> int:
             names=names,
             solver=lambda inst, limit: solve_attempt(inst, limit, args.threads),
             log=sys.stderr,
+            budget_s=args.budget,
         )
         opt = sum(e.optimal for e in entries)
         print(f"{root}: {len(entries)} instances, {opt} optimal, {len(entries) - opt} open")
