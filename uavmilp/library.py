@@ -780,7 +780,7 @@ def add_parser(subparsers: Any) -> None:
         ("update", "re-solve the library's instances; an entry only ever improves"),
     ):
         s = sub.add_parser(name, help=text, description=text)
-        s.add_argument("--library", metavar="DIR", help="library directory (default: the repository's instances/lib)")
+        s.add_argument("--library", metavar="DIR", help="library directory (default: the one that comes with uavmilp)")
         s.add_argument("--time-limit", type=float, default=20.0, metavar="S", help="MILP seconds per instance "
                        "(default: %(default)s)")  # fmt: skip
         s.add_argument("--threads", type=int, default=1, metavar="N", help="HiGHS threads (default: %(default)s)")
