@@ -249,6 +249,7 @@ def copy(tmp_path):
 def edit_index(root: Path, name: str, **values) -> None:
     df = pd.read_csv(root / "index.csv")
     for k, v in values.items():
+        df[k] = df[k].astype(object)  # any value, as a hand edit could write
         df.loc[df["instance"] == name, k] = v
     df.to_csv(root / "index.csv", index=False)
 
@@ -369,3 +370,12 @@ def test_the_budget_stops_starting_instances(tmp_path, schedules):
     update_library(tmp_path, specs=[SPEC, other], solver=solver, budget_s=3600)
     assert calls == ["tiny", "other"]
     assert main(["lib", "update", "--library", str(tmp_path), "--budget", "-1"]) == 2
+
+
+def test_a_bad_index_row_is_an_input_error(copy, capsys):
+    edit_index(copy, read_library(copy).entries[0].instance, uavs="many")
+    with pytest.raises(InputError, match="line 2"):
+        read_library(copy)
+    assert main(["lib", "check", "--library", str(copy)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "index.csv, line 2" in err

@@ -400,29 +400,34 @@ def read_library(path: str | os.PathLike[str] | None = None) -> Library:
     if missing:
         raise InputError("library", str(index), f"the index has no column {missing[0]!r}")
     entries = []
-    for row in df.to_dict("records"):
-        entries.append(
-            Entry(
-                instance=str(row["instance"]),
-                family=str(row["family"]),
-                file=str(row["file"]),
-                schedule=str(row["schedule"]),
-                subareas=int(row["subareas"]),
-                mode=str(row["mode"]),
-                horizon=int(row["horizon"]),
-                uavs=int(row["uavs"]),
-                bound=_opt_int(row["bound"]),
-                bound_source=_opt_str(row["bound_source"]),
-                status=str(row["status"]),
-                code_state=str(row["code_state"]),
-                time_s=float(row["time_s"]),
-                time_limit_s=None if pd.isna(row["time_limit_s"]) else float(row["time_limit_s"]),
-                schedule_method=str(row["schedule_method"]),
-                schedule_code_state=str(row["schedule_code_state"]),
-                schedule_time_s=float(row["schedule_time_s"]),
-            )
-        )
+    for k, row in enumerate(df.to_dict("records")):
+        try:
+            entries.append(_entry(row))
+        except (TypeError, ValueError) as exc:  # a hand-edited index: name the line
+            raise InputError("library", f"{index}, line {k + 2}", f"is not a valid index row ({exc})") from None
     return Library(root, tuple(entries))
+
+
+def _entry(row: dict[str, Any]) -> Entry:
+    return Entry(
+        instance=str(row["instance"]),
+        family=str(row["family"]),
+        file=str(row["file"]),
+        schedule=str(row["schedule"]),
+        subareas=int(row["subareas"]),
+        mode=str(row["mode"]),
+        horizon=int(row["horizon"]),
+        uavs=int(row["uavs"]),
+        bound=_opt_int(row["bound"]),
+        bound_source=_opt_str(row["bound_source"]),
+        status=str(row["status"]),
+        code_state=str(row["code_state"]),
+        time_s=float(row["time_s"]),
+        time_limit_s=None if pd.isna(row["time_limit_s"]) else float(row["time_limit_s"]),
+        schedule_method=str(row["schedule_method"]),
+        schedule_code_state=str(row["schedule_code_state"]),
+        schedule_time_s=float(row["schedule_time_s"]),
+    )
 
 
 def write_index(root: str | os.PathLike[str], entries: Iterable[Entry]) -> None:
