@@ -379,3 +379,22 @@ def test_a_bad_index_row_is_an_input_error(copy, capsys):
     assert main(["lib", "check", "--library", str(copy)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "index.csv, line 2" in err
+
+
+@pytest.mark.slow
+def test_the_wheel_holds_the_library(tmp_path):
+    """A plain install gets the library: the wheel carries every index, instance and schedule file."""
+    import subprocess
+    import zipfile
+
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        check=True,
+        capture_output=True,
+        cwd=tmp_path,
+    )
+    names = set(zipfile.ZipFile(next(tmp_path.glob("uavmilp-*.whl"))).namelist())
+    lib = read_library(LIB)
+    wanted = {"uavmilp/lib_data/index.csv", "uavmilp/lib_data/library.json"}
+    wanted |= {f"uavmilp/lib_data/{p}" for e in lib.entries for p in (e.file, e.schedule)}
+    assert wanted <= names
