@@ -111,7 +111,7 @@ def test_the_committed_library_meets_its_targets(lib):
     assert set(bounded["bound_source"]) <= RELAXATION_SOURCES
     assert (df.loc[df["status"] == "open", "bound"] < df.loc[df["status"] == "open", "uavs"]).all()
     assert df["code_state"].str.match(r"^\d+\.\d+\.\d+\+").all() and (df["time_s"] >= 0).all()
-    meta = json.loads((LIB / "library.json").read_text())
+    meta = tomllib.loads((LIB / "library.toml").read_text())
     assert meta["format"] == LIBRARY_FORMAT and meta["instances"] == len(df) and meta["optimal"] == len(opt)
 
 
@@ -120,7 +120,7 @@ def test_index_paths_are_relative_and_files_are_small(lib):
         for rel in (e.file, e.schedule):
             assert not Path(rel).is_absolute() and (LIB / rel).is_file()
             assert (LIB / rel).stat().st_size < 2_000_000
-        assert e.file == f"{e.family}/{e.instance}.json" and e.schedule == f"{e.family}/{e.instance}.schedule.json"
+        assert e.file == f"{e.family}/{e.instance}.json" and e.schedule == f"{e.family}/{e.instance}.schedule"
 
 
 def test_the_library_ships_with_the_package():
@@ -129,7 +129,7 @@ def test_the_library_ships_with_the_package():
     assert default_library_path().resolve() == LIB.resolve()
     pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
     data = pyproject["tool"]["setuptools"]["package-data"]["uavmilp"]
-    assert {"lib_data/*.csv", "lib_data/*.json", "lib_data/*/*.json"} <= set(data)
+    assert {"lib_data/*.csv", "lib_data/*.toml", "lib_data/*/*.json", "lib_data/*/*.schedule"} <= set(data)
     assert read_library(LIB / "index.csv").entries == read_library().entries  # a directory or its index
 
 
@@ -158,7 +158,7 @@ def test_a_new_entry_takes_the_attempt(schedules):
     entry, written, notes = merge(None, attempt(sm, 2, "combinatorial", "sm"), SPEC, TINY)
     assert written is not None and written.instance == "tiny" and notes == []
     assert (entry.uavs, entry.bound, entry.bound_source, entry.status) == (sm.fleet, 2, "combinatorial", "open")
-    assert (entry.file, entry.schedule) == ("bench/tiny.json", "bench/tiny.schedule.json")
+    assert (entry.file, entry.schedule) == ("bench/tiny.json", "bench/tiny.schedule")
     assert (entry.schedule_method, entry.code_state, entry.time_s, entry.time_limit_s) == ("sm", "0.2.0+gtest", 1.5, 20)
 
 
@@ -282,8 +282,8 @@ def test_lib_check_and_table_commands(copy, capsys):
 
 def test_lib_commands_reject_bad_input(tmp_path, capsys):
     assert main(["lib", "check", "--library", str(tmp_path)]) == 2
-    assert "no library.json" in capsys.readouterr().err
-    (tmp_path / "library.json").write_text('{"format": "other/1"}')
+    assert "no library.toml" in capsys.readouterr().err
+    (tmp_path / "library.toml").write_text('format = "other/1"')
     with pytest.raises(InputError, match="uavmilp-lib/1"):
         read_library(tmp_path)
     assert main(["lib", "update", "--library", str(tmp_path), "--time-limit", "0"]) == 2
@@ -387,14 +387,19 @@ def test_the_wheel_holds_the_library(tmp_path):
     import subprocess
     import zipfile
 
+    src = tmp_path / "src"  # build from a copy: an in-tree build leaves build/ behind
+    shutil.copytree(ROOT / "uavmilp", src / "uavmilp", symlinks=True, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(LIB, src / "instances" / "lib")
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy(ROOT / name, src / name)
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(src)],
         check=True,
         capture_output=True,
         cwd=tmp_path,
     )
     names = set(zipfile.ZipFile(next(tmp_path.glob("uavmilp-*.whl"))).namelist())
     lib = read_library(LIB)
-    wanted = {"uavmilp/lib_data/index.csv", "uavmilp/lib_data/library.json"}
+    wanted = {"uavmilp/lib_data/index.csv", "uavmilp/lib_data/library.toml"}
     wanted |= {f"uavmilp/lib_data/{p}" for e in lib.entries for p in (e.file, e.schedule)}
     assert wanted <= names

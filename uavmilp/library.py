@@ -3,10 +3,13 @@
 A library is a directory (``instances/lib/`` in the repository, shipped with
 the package as ``uavmilp/lib_data/``; docs/library.md)::
 
-    library.json                       {"format": "uavmilp-lib/1", "index": "index.csv", ...}
+    library.toml                       format = "uavmilp-lib/1", index = "index.csv", counts, families
     index.csv                          one row per instance (INDEX_COLUMNS)
     <family>/<name>.json               the instance (slotted, or physical for the paper family)
-    <family>/<name>.schedule.json      its best-known schedule (uavmilp-schedule/1)
+    <family>/<name>.schedule           its best-known schedule (uavmilp-schedule/1, JSON)
+
+Schedule files end in ``.schedule``, not ``.json``: every ``*.json`` file under
+``instances/`` is an instance file.
 
 An entry only ever improves (:func:`merge`): a new schedule replaces the old one
 only if it verifies and uses fewer UAVs; a new bound replaces the old one only
@@ -28,6 +31,7 @@ import math
 import os
 import sys
 import time
+import tomllib
 from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,13 +42,15 @@ import pandas as pd
 from .discretize import as_slotted
 from .errors import InputError
 from .instance import SlottedInstance
-from .io import dumps, parse_instance, parse_json, read_schedule, read_text, write_atomic, write_schedule
+from .io import dumps, parse_instance, read_schedule, read_text, write_atomic, write_schedule
 from .physical import PhysicalInstance
 from .schedule import Schedule
 from .verify import verify
 
 LIBRARY_FORMAT = "uavmilp-lib/1"
-"""The format (and version) of a library directory's ``library.json``."""
+META = "library.toml"
+"""The file that makes a directory a library: its format, index, counts and families."""
+"""The format (and version) of a library directory's ``library.toml``."""
 
 RELAXATION_SOURCES = frozenset({"combinatorial", "lp", "milp", "relaxed", "descent"})
 """Bound sources whose proofs bound every schedule the verifier accepts (docs/bounds.md).
@@ -381,14 +387,16 @@ def read_library(path: str | os.PathLike[str] | None = None) -> Library:
     Raises
     ------
     InputError
-        When the directory has no ``library.json`` of this format or no readable index.
+        When the directory has no ``library.toml`` of this format or no readable index.
     """
     root = _root(path)
-    meta_path = root / "library.json"
+    meta_path = root / META
     try:
-        meta = parse_json(meta_path.read_text(encoding="utf-8"), "library")
+        meta = tomllib.loads(meta_path.read_text(encoding="utf-8"))
     except OSError:
-        raise InputError("library", str(root), "is not a uavmilp library (no library.json)") from None
+        raise InputError("library", str(root), f"is not a uavmilp library (no {META})") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+        raise InputError("library", str(meta_path), "is not valid TOML") from None
     if not isinstance(meta, dict) or meta.get("format") != LIBRARY_FORMAT:
         raise InputError("library", str(meta_path), f"is not a {LIBRARY_FORMAT} library")
     index = root / str(meta.get("index", "index.csv"))
@@ -431,21 +439,24 @@ def _entry(row: dict[str, Any]) -> Entry:
 
 
 def write_index(root: str | os.PathLike[str], entries: Iterable[Entry]) -> None:
-    """Write ``library.json`` and ``index.csv`` atomically, entries in :func:`library_specs` order then by name."""
+    """Write ``library.toml`` and ``index.csv`` atomically, entries in :func:`library_specs` order then by name."""
     root = Path(root)
     order = {s.name: k for k, s in enumerate(library_specs())}
     rows = sorted(entries, key=lambda e: (order.get(e.instance, len(order)), e.instance))
     df = pd.DataFrame([dataclasses.asdict(e) for e in rows], columns=list(INDEX_COLUMNS))
     df["bound"] = df["bound"].astype("Int64")
-    meta = {
-        "format": LIBRARY_FORMAT,
-        "index": "index.csv",
-        "instances": len(rows),
-        "optimal": sum(e.optimal for e in rows),
-        "families": {f: FAMILIES[f] for f in FAMILIES if any(e.family == f for e in rows)},
-        "cite": "docs/library.md",
-    }
-    write_atomic(root / "library.json", dumps(meta), "library.json")
+    # TOML, not JSON: every *.json file under instances/ is an instance file. Strings as JSON are TOML strings.
+    lines = [
+        f"format = {json.dumps(LIBRARY_FORMAT)}",
+        'index = "index.csv"',
+        f"instances = {len(rows)}",
+        f"optimal = {sum(e.optimal for e in rows)}",
+        'cite = "docs/library.md"',
+        "",
+        "[families]",
+    ]
+    lines += [f"{f} = {json.dumps(FAMILIES[f])}" for f in FAMILIES if any(e.family == f for e in rows)]
+    write_atomic(root / META, "\n".join(lines) + "\n", META)
     write_atomic(root / "index.csv", df.to_csv(index=False, lineterminator="\n"), "index.csv")
 
 
@@ -572,7 +583,7 @@ def merge(
         instance=spec.name,
         family=spec.family,
         file=old.file if old is not None else f"{family_dir}/{spec.name}.json",
-        schedule=old.schedule if old is not None else f"{family_dir}/{spec.name}.schedule.json",
+        schedule=old.schedule if old is not None else f"{family_dir}/{spec.name}.schedule",
         subareas=slotted.subareas,
         mode=slotted.mode,
         horizon=slotted.horizon,
@@ -645,7 +656,7 @@ def update_library(
     solver = solver or solve_attempt
     started = time.perf_counter()
     current: dict[str, Entry] = {}
-    if (root / "library.json").exists():
+    if (root / META).exists():
         current = {e.instance: e for e in read_library(root).entries}
     for spec in specs:
         if (only and not spec.name.startswith(tuple(only))) or (names is not None and spec.name not in names):
@@ -816,7 +827,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--budget", args.budget, "must be a number of seconds >= 0")
         root = _root(args.library) if args.library else default_library_path()
         names = None
-        if action == "update" and args.open and (root / "library.json").exists():
+        if action == "update" and args.open and (root / META).exists():
             names = {e.instance for e in read_library(root).entries if not e.optimal}
         entries = update_library(
             root,
