@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from . import __version__, commands_lib
 from .discretize import as_slotted, discretize
 from .errors import InputError
 from .instance import SlottedInstance
@@ -125,6 +125,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_generate(sub)
     _add_sweeps(sub)
     _add_plot(sub, methods())
+    commands_lib.add_parsers(sub)
     return p
 
 
@@ -169,8 +170,12 @@ def _add_sweeps(sub: Any) -> None:
     sw.add_argument("--fresh", action="store_true", help="start over: the old results file is moved aside")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    rp = sub.add_parser("report", help="markdown gap report of sweep results")
+    rp = sub.add_parser("report", help="gap report of sweep results (markdown, CSV or LaTeX)")
     rp.add_argument("results", help="results CSV written by `uavmilp sweep`")
+    rp.add_argument("--by", choices=("family", "instance", "method"), default="family",
+                    help="one row per family and method (default), per instance and method, or per method")  # fmt: skip
+    rp.add_argument("--format", choices=("markdown", "csv", "latex"), default="markdown",
+                    help="markdown (default), csv or a LaTeX tabular (booktabs)")  # fmt: skip
 
 
 def _add_plot(sub: Any, methods: tuple[str, ...]) -> None:
@@ -492,7 +497,7 @@ def _report(args: argparse.Namespace) -> int:
     from .report import markdown, read_results, report_warnings
 
     df = read_results(args.results)
-    print(markdown(df, provenance=True))
+    print(markdown(df, provenance=True, by=args.by, fmt=args.format))
     for warning in report_warnings(df):
         print(f"uavmilp: warning: {warning}", file=sys.stderr)
     return 0
@@ -553,6 +558,7 @@ _COMMANDS: dict[str, Command] = {
     "sweep": _sweep,
     "report": _report,
     "plot": _plot,
+    **commands_lib.COMMANDS,
 }
 
 if __name__ == "__main__":  # pragma: no cover
