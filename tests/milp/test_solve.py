@@ -268,9 +268,10 @@ def test_no_resolution_gives_a_bound_above_the_optimum(inst, resolution):
         assert r.uavs == exact
 
 
-def test_auto_resolution_when_the_exact_network_does_not_fit():
-    # A memory limit just below the exact network's arcs makes uavmilp coarsen the energies
-    # to the finest step that fits, and solve the relaxed and conservative models.
+def test_when_the_exact_network_does_not_fit_the_sortie_model_runs_at_exact_energies():
+    # A memory limit just below the exact network's arcs: horizon mode runs the sortie model
+    # (no energy states to enumerate); periodic mode, which it does not take, coarsens the
+    # energies to the finest step that fits and solves the relaxed and conservative models.
     from uavmilp.milp.aggregated import BYTES_PER_ARC
     from uavmilp.milp.network import build_network, choose_resolution
 
@@ -282,11 +283,16 @@ def test_auto_resolution_when_the_exact_network_does_not_fit():
     arcs = build_network(inst).arcs // 2
     limit_gb = arcs * BYTES_PER_ARC / 1e9
     r = solve_milp(inst, MilpParams(force=True, memory_limit_gb=limit_gb))
-    step = choose_resolution(inst, arcs)
-    assert step is not None and step in [0.7 / 2**k for k in range(7)]
-    assert r.stats.resolution_auto and r.stats.resolution == pytest.approx(step)
+    assert r.stats.formulation == "sortie" and any("the sortie model ran instead" in n for n in r.stats.notes)
     assert r.verified and r.uavs >= exact.uavs and r.bound <= exact.uavs
-    assert f"two-sided discretisation at step {step:.6g}" in r.message
+
+    periodic = inst.with_changes(mode="periodic", name="non-grid-periodic")
+    p_arcs = build_network(periodic).arcs // 2
+    p = solve_milp(periodic, MilpParams(force=True, memory_limit_gb=p_arcs * BYTES_PER_ARC / 1e9))
+    step = choose_resolution(periodic, p_arcs)
+    assert step is not None and step in [0.7 / 2**k for k in range(7)]
+    assert p.stats.resolution_auto and p.stats.resolution == pytest.approx(step)
+    assert f"two-sided discretisation at step {step:.6g}" in p.message
     off = solve_milp(inst, MilpParams(force=True, memory_limit_gb=limit_gb, auto_resolution=False))
     assert off.termination == "too_large" and off.stats.resolution is None
     # The message says what the network needs: at least the arcs that did not fit, in GB too.

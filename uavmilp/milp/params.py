@@ -48,9 +48,11 @@ class MilpParams:
         its schedules verify on the real instance; it gives no bound). With
         ``auto`` unset and no resolution, the exact energies are used.
     auto_resolution
-        When the exact network does not fit the memory budget, coarsen the
-        energies automatically and solve a conservative and a relaxed network
-        (schedules from the first, proven bounds from the second).
+        When the exact network does not fit the memory budget, fall back:
+        the sortie model at exact energies (horizon mode; column generation,
+        docs/formulation.md), else coarsen the energies automatically and
+        solve a conservative and a relaxed network (schedules from the first,
+        proven bounds from the second).
     warm_start
         Start from the best verified heuristic schedule.
     symmetry
@@ -110,7 +112,8 @@ class MilpParams:
         default=True,
         metadata=_opt(
             "--no-auto-resolution",
-            "do not coarsen the energies when the exact network is too large",
+            "when the exact network is too large, do not fall back to the sortie model (horizon mode) or to coarsened "
+            "energies (periodic mode)",
             negate=True,
         ),
     )

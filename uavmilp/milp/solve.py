@@ -153,7 +153,7 @@ def _too_large(run: _Run, spec: BuildSpec, stats: MilpStats, too_large: MilpOutc
     """The exact network does not fit: the sortie model at exact energies where it is registered
     (it has no energy states to enumerate), else a two-sided discretisation."""
     sortie = FORMULATIONS.get("sortie")
-    if isinstance(sortie, OwnSearch):
+    if isinstance(sortie, OwnSearch) and sortie.unsupported(run.instance, run.params) is None:
         run.progress.say(f"{too_large.message}: solving the sortie model at exact energies instead")
         why = f"{too_large.message}; the sortie model ran instead, at exact energies"
         stats = dataclasses.replace(stats, formulation=sortie.name, notes=(*stats.notes, why))
