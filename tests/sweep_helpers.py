@@ -8,6 +8,18 @@ from typing import Any
 
 from uavmilp.sweep import Task, run_task
 
+SMALL = """
+name = "small"
+output = "out.csv"
+methods = ["sm", "cle"]
+
+[[instances]]
+family = "line"
+n = [2, 3]
+horizon = 16
+"""
+"""A small sweep config: 2 line instances x 2 methods, results in out.csv beside it."""
+
 
 def kill_own_worker_on_cle(task: Task) -> dict[str, Any]:
     """The CLE runs kill the worker process that makes them (SIGKILL, as the OOM killer does); others run."""

@@ -15,18 +15,10 @@ import pytest
 from tests.sweep_helpers import kill_own_worker_on_cle
 from uavmilp.sweep import death, load_config, run_sweep
 
+from .sweep_helpers import SMALL
+
 ROOT = Path(__file__).resolve().parent.parent
 
-SMALL = """
-name = "small"
-output = "out.csv"
-methods = ["sm", "cle"]
-
-[[instances]]
-family = "line"
-n = [2, 3]
-horizon = 16
-"""
 
 # Six MILP runs of about two seconds each (the LP bound does not meet the warm start at once).
 SLOW_MILP = """

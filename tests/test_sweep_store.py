@@ -17,6 +17,8 @@ from uavmilp.cli import main
 from uavmilp.provenance import code_state
 from uavmilp.sweep import COLUMNS, load_config, read_results_file, run_sweep
 
+from .sweep_helpers import SMALL
+
 ROOT = Path(__file__).resolve().parent.parent
 
 V02 = [
@@ -50,18 +52,8 @@ V02 = [
     "version",
     "code_state",
 ]
-"""The header uavmilp 0.2 wrote (the committed results have it)."""
+"""The header uavmilp 0.2 wrote (the committed results had it until they were regenerated)."""
 
-SMALL = """
-name = "small"
-output = "out.csv"
-methods = ["sm", "cle"]
-
-[[instances]]
-family = "line"
-n = [2, 3]
-horizon = 16
-"""
 SMALL_TASKS = 4
 
 # 39 runs: more rows than one 4 KiB page holds (a tmpfs of one page for the results fills up mid-sweep).

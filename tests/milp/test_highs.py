@@ -102,8 +102,9 @@ def test_a_gap_tolerance_is_a_gap_limit_not_an_optimum():
     h = load(_slow_model(), [("threads", 1)])
     run = solve_mip(h, Clock(60.0), 0.2, silent())
     assert run.x is not None and run.dual_bound is not None
-    if ceil_bound(run.dual_bound) < round(run.objective):
-        assert run.termination == Termination.GAP_LIMIT
+    # "optimal" only with a proof: the rounded-up dual bound meets the objective; else it is a gap limit
+    proven = ceil_bound(run.dual_bound) >= round(run.objective)
+    assert run.termination == (Termination.OPTIMAL if proven else Termination.GAP_LIMIT)
 
 
 def test_feasibility_check():
