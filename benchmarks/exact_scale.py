@@ -1,19 +1,24 @@
 """Exact solving at research scale: uavmilp's MILP against a plain time-expanded model.
 
     python benchmarks/exact_scale.py [--time-limit 60] [--big-time-limit 600] [--plain-big-time-limit S]
-        [--jobs 2] [--only line]
+        [--jobs 2] [--only line] [--names line-6-T36,...] [--threads 1,2] [--no-plain] [--periodic]
 
 Instances are `uavmilp generate` families with their default (integer) energies:
 line n = 4..8, grid 3x3 and 4x4, random n = 6..10 with seeds 1..3, each at
-T = 36 and 48. Instances with at most 9 subareas get ``--time-limit``, larger
-ones ``--big-time-limit`` (the targets are 60 s and 10 min).
+T = 36 and 48 (``--periodic``: the same families in periodic mode, P = 24 and 36).
+Instances with at most 9 subareas get ``--time-limit``, larger ones
+``--big-time-limit`` (the targets are 60 s and 10 min).
 
 Two methods per instance, one after the other in the same process, both with
 HiGHS on one thread:
 
 * ``uavmilp``: ``uavmilp.solve(inst, "milp", MilpParams(time_limit_s=...,
   threads=1))``, the default path (warm start, bounds, feasibility descent).
-* ``plain``: the reference model written below, straight into highspy: every
+  ``--threads 1,2`` runs it once per core count, one after the other on the
+  same instance (columns ``t1``, ``t2``): with 2 the descent races two HiGHS
+  runs (seeds) on every question. Give such a run the whole machine
+  (``--jobs 1``).
+* ``plain`` (unless ``--no-plain``; horizon mode only): the reference model written below, straight into highspy: every
   integer battery level 0..E at every subarea and slot boundary, the station
   states "ready" and "owing k charge slots", no reachability pruning, no warm
   start, no cut, objective min F. Its solution is decoded and verified.
@@ -43,13 +48,14 @@ from uavmilp.milp.highs import new_highs
 from uavmilp.schedule import CHARGE, COVER, IDLE, MOVE, Schedule
 
 
-def instances(only: str | None = None) -> list[SlottedInstance]:
+def instances(only: str | None = None, periodic: bool = False, names: set[str] | None = None) -> list[SlottedInstance]:
     out = []
-    for horizon in (36, 48):
-        out += [generate("line", n=n, horizon=horizon) for n in range(4, 9)]
-        out += [generate("grid", rows=r, cols=r, horizon=horizon) for r in (3, 4)]
-        out += [generate("random", n=n, seed=s, horizon=horizon) for n in range(6, 11) for s in (1, 2, 3)]
-    return [i for i in out if only is None or i.name.startswith(only)]
+    mode = "periodic" if periodic else "horizon"
+    for horizon in (24, 36) if periodic else (36, 48):
+        out += [generate("line", n=n, horizon=horizon, mode=mode) for n in range(4, 9)]
+        out += [generate("grid", rows=r, cols=r, horizon=horizon, mode=mode) for r in (3, 4)]
+        out += [generate("random", n=n, seed=s, horizon=horizon, mode=mode) for n in range(6, 11) for s in (1, 2, 3)]
+    return [i for i in out if (only is None or i.name.startswith(only)) and (names is None or i.name in names)]
 
 
 # --------------------------------------------------------------------------- the plain reference model
@@ -182,9 +188,9 @@ def _decode(inst: SlottedInstance, arcs: np.ndarray, x: np.ndarray) -> Schedule:
 # --------------------------------------------------------------------------- one instance, both methods
 
 
-def run_one(inst: SlottedInstance, time_limit: float, plain_limit: float) -> dict:
-    t0 = time.perf_counter()
-    r = solve(inst, "milp", MilpParams(time_limit_s=time_limit, threads=1))
+def run_one(
+    inst: SlottedInstance, time_limit: float, plain_limit: float, threads: tuple[int, ...], plain: bool
+) -> dict:
     row = {
         "instance": inst.name,
         "N": inst.subareas,
@@ -192,13 +198,21 @@ def run_one(inst: SlottedInstance, time_limit: float, plain_limit: float) -> dic
         "limit_s": time_limit,
         "plain_limit_s": plain_limit,
         "spares": solve(inst, "spares").uavs,
-        "uavmilp": str(r.status),
-        "uavs": r.uavs,
-        "bound": r.bound,
-        "uavmilp_s": round(time.perf_counter() - t0, 2),
-        "descent": " ".join(f"{k}:{o}" for k, o in getattr(r.stats, "descent", ())),
     }
-    row.update(solve_plain(inst, plain_limit))
+    for n in threads:
+        tag = "" if len(threads) == 1 else f"_t{n}"
+        t0 = time.perf_counter()
+        r = solve(inst, "milp", MilpParams(time_limit_s=time_limit, threads=n))
+        steps = getattr(r.stats, "descent", ())
+        row |= {
+            f"uavmilp{tag}": str(r.status),
+            f"uavs{tag}": r.uavs,
+            f"bound{tag}": r.bound,
+            f"uavmilp{tag}_s": round(time.perf_counter() - t0, 2),
+            f"descent{tag}": " ".join(f"{s.fleet}:{s.outcome}" for s in steps),
+        }
+    if plain:
+        row.update(solve_plain(inst, plain_limit))
     return row
 
 
@@ -213,35 +227,61 @@ def main() -> None:
         help="seconds for the plain model, N > 9 (default: --big-time-limit); it only ever enters the "
         "median ratio where it proves, so a shorter budget saves hours without flattering uavmilp",
     )
-    ap.add_argument("--jobs", type=int, default=1, help="instances solved side by side (each on one thread)")
+    ap.add_argument("--jobs", type=int, default=1, help="instances solved side by side")
     ap.add_argument("--only", default=None, help="only instances whose name starts with this")
+    ap.add_argument("--names", default=None, help="only these instances (comma-separated names)")
+    ap.add_argument("--threads", default="1", help="core counts for uavmilp, comma-separated (default 1)")
+    ap.add_argument("--no-plain", action="store_true", help="skip the plain reference model")
+    ap.add_argument("--periodic", action="store_true", help="the families in periodic mode, P = 24 and 36")
     args = ap.parse_args()
-    todo = instances(args.only)
+    names = None if args.names is None else set(args.names.split(","))
+    todo = instances(args.only, args.periodic, names)
+    threads = tuple(int(t) for t in args.threads.split(","))
+    plain = not (args.no_plain or args.periodic)
     plain_big = args.big_time_limit if args.plain_big_time_limit is None else args.plain_big_time_limit
     limits = [args.time_limit if i.subareas <= 9 else args.big_time_limit for i in todo]
     plain_limits = [args.time_limit if i.subareas <= 9 else plain_big for i in todo]
+    tags = [""] if len(threads) == 1 else [f"_t{n}" for n in threads]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         rows = []
-        for row in pool.map(run_one, todo, limits, plain_limits):
+        many = len(todo)
+        for row in pool.map(run_one, todo, limits, plain_limits, [threads] * many, [plain] * many):
             rows.append(row)
-            print(f"{row['instance']}: uavmilp {row['uavmilp']} {row['uavs']} [{row['bound']}] {row['uavmilp_s']} s; "
-                  f"plain {row['plain']} {row['plain_uavs']} [{row['plain_bound']}] {row['plain_s']} s",
-                  file=sys.stderr, flush=True)  # fmt: skip
+            said = "; ".join(
+                f"uavmilp{t} {row['uavmilp' + t]} {row['uavs' + t]} [{row['bound' + t]}] {row['uavmilp' + t + '_s']} s"
+                for t in tags
+            )
+            if plain:
+                said += f"; plain {row['plain']} {row['plain_uavs']} [{row['plain_bound']}] {row['plain_s']} s"
+            print(f"{row['instance']}: {said}", file=sys.stderr, flush=True)
     df = pd.DataFrame(rows)
     print(df.drop(columns=["limit_s", "plain_limit_s"]).to_markdown(index=False))
     small, big = df[df["N"] <= 9], df[df["N"] > 9]
-    both = df[(df["uavmilp"] == "optimal") & (df["plain"] == "optimal")]
-    ratio = statistics.median(both["uavmilp_s"] / both["plain_s"]) if len(both) else float("nan")
     print()
-    print(f"- N <= 9: {int((small['uavmilp'] == 'optimal').sum())} of {len(small)} proven optimal "
-          f"within {args.time_limit:g} s (plain model: {int((small['plain'] == 'optimal').sum())})")  # fmt: skip
-    big_plain = int((big["plain"] == "optimal").sum())
-    print(f"- N > 9: {int((big['uavmilp'] == 'optimal').sum())} of {len(big)} proven optimal "
-          f"within {args.big_time_limit:g} s (plain model, {plain_big:g} s: {big_plain})")  # fmt: skip
-    print(f"- median time to proof, uavmilp / plain, on the {len(both)} instances both prove: {ratio:.2f}")
-    open_rows = df[df["uavmilp"] != "optimal"]
-    if len(open_rows):
-        print("- open: " + ", ".join(f"{r.instance} [{r.bound}, {r.uavs}]" for r in open_rows.itertuples()))
+    for t in tags:
+        who = f"uavmilp{t}"
+        also = f" (plain model: {int((small['plain'] == 'optimal').sum())})" if plain else ""
+        print(f"- {who}, N <= 9: {int((small[who] == 'optimal').sum())} of {len(small)} proven optimal "
+              f"within {args.time_limit:g} s{also}")  # fmt: skip
+        also = f" (plain model, {plain_big:g} s: {int((big['plain'] == 'optimal').sum())})" if plain else ""
+        print(f"- {who}, N > 9: {int((big[who] == 'optimal').sum())} of {len(big)} proven optimal "
+              f"within {args.big_time_limit:g} s{also}")  # fmt: skip
+        if plain:
+            both = df[(df[who] == "optimal") & (df["plain"] == "optimal")]
+            ratio = statistics.median(both[who + "_s"] / both["plain_s"]) if len(both) else float("nan")
+            print(f"- median time to proof, {who} / plain, on the {len(both)} instances both prove: {ratio:.2f}")
+        open_rows = df[df[who] != "optimal"]
+        if len(open_rows):
+            print(f"- {who} open: " + ", ".join(
+                f"{r['instance']} [{r['bound' + t]}, {r['uavs' + t]}]" for _, r in open_rows.iterrows()
+            ))  # fmt: skip
+    if len(tags) == 2:
+        a, b = tags
+        both = df[(df["uavmilp" + a] == "optimal") & (df["uavmilp" + b] == "optimal")]
+        if len(both):
+            ratio = statistics.median(both[f"uavmilp{b}_s"] / both[f"uavmilp{a}_s"])
+            print(f"- median time to proof, uavmilp{b} / uavmilp{a}, on the {len(both)} instances both prove: "
+                  f"{ratio:.2f}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -100,3 +100,20 @@ def test_interrupting_a_pooled_milp_sweep(tmp_path, sig):
     assert run_sweep(sweep, progress=False) == len(sweep.tasks) - done
     final = rows(out)
     assert len(final) == len({r["run_id"] for r in final}) == len(sweep.tasks)
+
+
+def test_parallel_milp_runs_share_the_cores_and_keep_their_identity(tmp_path, monkeypatch):
+    """With --workers 2 on 4 cores, a MILP run that names no thread count races 2 HiGHS runs, not 4;
+    a thread count the config names stands; the run's identity is the config's."""
+    from uavmilp.milp import params as milp_params
+    from uavmilp.sweep.runner import _cores_shared
+
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(SLOW_MILP.replace("seeds = [0, 1, 2, 3, 4, 5]", "seeds = [0]"))
+    task = load_config(cfg).tasks[0]
+    monkeypatch.setattr(milp_params, "available_cores", lambda: 4)
+    shared = _cores_shared(task, 2)
+    assert shared.params["threads"] == 2 and shared.run_id == task.run_id
+    assert _cores_shared(task, 8).params["threads"] == 1
+    named = type(task)(**{**task.__dict__, "params": {**task.params, "threads": 3}})
+    assert _cores_shared(named, 2).params["threads"] == 3

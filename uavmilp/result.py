@@ -185,13 +185,59 @@ class SparesStats:
 
 
 @dataclass(frozen=True)
+class ProofStep:
+    """One question the exact search asked, and its answer: a line of the proof log.
+
+    A ``descent`` bound rests on the steps whose outcome is ``infeasible``:
+    each is a proof, by ``engine`` on ``model``, that no schedule has at most
+    ``fleet`` UAVs.
+
+    Attributes
+    ----------
+    fleet
+        The question: is there a schedule with at most this many UAVs? (For a
+        ``min-fleet`` step, the least fleet it searched from.)
+    outcome
+        ``found``, a termination (``infeasible``, ``time_limit``, ...), or the
+        verdict of a cross-check on the state network.
+    engine, model
+        Who answered, and on which model (``HiGHS 1.16.1``, ``the state network``).
+    nodes, seconds
+        The branch-and-bound nodes and the wall-clock seconds of the answer.
+    racer, racers
+        Which run of a portfolio answered (0-based; its HiGHS ``random_seed``), and
+        how many raced on the question (1: no portfolio).
+    """
+
+    fleet: int
+    outcome: str
+    engine: str = ""
+    model: str = ""
+    nodes: int | None = None
+    seconds: float | None = None
+    racer: int = 0
+    racers: int = 1
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if v not in (None, "")}
+
+    def describe(self) -> str:
+        how = [f"{self.nodes} nodes" if self.nodes is not None else "", f"{self.seconds:.3g} s" if self.seconds else ""]
+        if self.racers > 1:
+            how.append(f"racer {self.racer} of {self.racers}")
+        detail = ", ".join(h for h in how if h)
+        return f"at most {self.fleet} UAVs: {self.outcome.replace('_', ' ')}" + (f" ({detail})" if detail else "")
+
+
+@dataclass(frozen=True)
 class MilpStats:
     """What the exact solver did: model sizes, phase times, bounds, warm start.
 
     Times are wall-clock seconds; ``lp_bound`` is the LP relaxation's optimum
     rounded up and ``dual_bound`` HiGHS's final dual bound (unrounded), both of
     the model that was solved (see ``resolution``). ``descent`` lists the
-    fleets the feasibility descent tried and what HiGHS said of each. With a resolution, two
+    fleets the feasibility descent tried and what HiGHS said of each (the proof log,
+    :class:`ProofStep`). With a resolution, two
     models are solved (two-sided discretisation, docs/bounds.md): a relaxed
     one, whose optimum or bound ``relaxed_bound`` bounds the real instance,
     and a conservative one, whose schedule (``conservative_uavs``) verifies on
@@ -222,13 +268,13 @@ class MilpStats:
     warm_start_uavs: int | None = None
     warm_start_accepted: bool | None = None
     search: str | None = None
-    descent: tuple[tuple[int, str], ...] = ()
+    descent: tuple[ProofStep, ...] = ()
     notes: tuple[str, ...] = ()
 
     def to_dict(self, subareas: int) -> dict[str, Any]:
         out = {k: v for k, v in self.__dict__.items() if v is not None and k not in ("notes", "descent")}
         if self.descent:
-            out["descent"] = [{"fleet": k, "outcome": o} for k, o in self.descent]
+            out["descent"] = [step.to_dict() for step in self.descent]
         if "dual_bound" in out:
             out["milp_dual_bound"] = out.pop("dual_bound")
         if self.notes:
@@ -253,7 +299,7 @@ class MilpStats:
             of = f"   (the LP of {self.lp_model})" if self.lp_model else ""
             rows.append(("LP bound (rounded up)", f"{self.lp_bound}{of}"))
         if self.descent:
-            steps = "; ".join(f"at most {k} UAVs: {o.replace('_', ' ')}" for k, o in self.descent)
+            steps = "; ".join(step.describe() for step in self.descent)
             rows.append(("descent", steps))
         phases = [
             (name, value)

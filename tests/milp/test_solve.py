@@ -4,7 +4,6 @@ forms and the heuristics; statuses, limits and failures of the solve steps."""
 from __future__ import annotations
 
 import math
-import os
 import re
 
 import pytest
@@ -22,6 +21,7 @@ from uavmilp import (
     verify,
 )
 from uavmilp.milp import paper
+from uavmilp.milp.params import available_cores
 
 from ..conftest import ROOT
 from ..exhaustive import closed_form_single_subarea, min_fleet
@@ -342,7 +342,7 @@ def test_threads_are_bounded():
         MilpParams(threads=1_000_000)
     from uavmilp.milp.solve import highs_options
 
-    assert highs_options(MilpParams(threads=200)) == (("threads", min(200, os.cpu_count() or 1)),)
+    assert highs_options(MilpParams(threads=200)) == (("threads", min(200, available_cores())),)
 
 
 def test_a_tolerance_passed_through_to_highs_proves_nothing():

@@ -22,12 +22,13 @@ stays cheap.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import sys
 import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -77,6 +78,12 @@ def termination_map() -> dict[Any, Termination]:
         "kUnknown": Termination.SOLVER_ERROR,
     }
     return {getattr(ms, name): term for name, term in table.items() if hasattr(ms, name)}
+
+
+@functools.cache
+def version() -> str:
+    """HiGHS's version, as the proof log names the engine."""
+    return str(_highspy().Highs().version())
 
 
 def termination_of(status: Any) -> Termination:
@@ -211,36 +218,77 @@ def run(h: Any, clock: Clock, watch: _Watch | None = None) -> bool:
     next check (its callbacks do nothing from then on). Further Ctrl-Cs while
     HiGHS stops are absorbed.
     """
-    watch = watch or _Watch()
-    stop = threading.Event()
+    return race([h], clock, [watch or _Watch()])[0]
 
-    def check(e: Any) -> None:
-        if stop.is_set():
-            e.interrupt()
 
-    callbacks = (h.cbSimplexInterrupt, h.cbIpmInterrupt, h.cbMipInterrupt)
-    for cb in callbacks:
-        cb.subscribe(check)
-    done = threading.Event()
-    worker = threading.Thread(target=_run_here, args=(h, done), name=HIGHS_THREAD, daemon=True)
-    worker.start()
+def race(
+    hs: list[Any], clock: Clock, watches: list[_Watch], decisive: Callable[[Any], bool] | None = None
+) -> list[bool]:
+    """Run every Highs instance of ``hs`` at once, each in a thread of its own.
+
+    When one ends and ``decisive`` says its answer settles the question (by
+    default any ending does), the others are asked to stop: a portfolio on
+    the same question, first answer wins. Ctrl-C and an overrun deadline
+    stop them all, as in :func:`run`. Returns, per instance, whether its run
+    ended (False: abandoned ``GRACE_S`` after it was asked to stop, and
+    marked so in its watch; its thread ends at HiGHS's next check, and the
+    instance must not be used again).
+    """
+    decisive = decisive or (lambda h: True)
+    any_done = threading.Event()
+    racers = [_Racer(h, any_done) for h in hs]
     asked = math.inf
     # Wait on an event, not on Thread.join: a KeyboardInterrupt inside join(timeout) can mark a
     # running thread as finished (CPython's bpo-45274 handling), and HiGHS would be read mid-run.
-    while not done.is_set():
+    while not all(r.done.is_set() for r in racers):
         try:
-            done.wait(0.1)
+            any_done.wait(0.1)
         except KeyboardInterrupt:
             clock.interrupt()
-        if not stop.is_set() and (clock.interrupted or (clock.left() <= 0 and clock.overrun() > OVERRUN_S)):
-            stop.set()
+        any_done.clear()
+        settled = any(r.done.is_set() and decisive(r.h) for r in racers)
+        timed_out = clock.interrupted or (clock.left() <= 0 and clock.overrun() > OVERRUN_S)
+        if math.isinf(asked) and (settled or timed_out):
+            for r in racers:
+                r.stop.set()
             asked = time.perf_counter()
-        if time.perf_counter() - asked > GRACE_S and not done.is_set():
-            watch.abandoned = True  # the callbacks stay subscribed: they keep asking HiGHS to stop
-            return False
-    for cb in callbacks:
-        cb.unsubscribe(check)
-    return True
+        if time.perf_counter() - asked > GRACE_S:
+            break
+    ended = []
+    for r, w in zip(racers, watches):
+        if r.done.is_set():
+            r.release()
+        else:
+            w.abandoned = True  # the callbacks stay subscribed: they keep asking HiGHS to stop
+        ended.append(r.done.is_set())
+    return ended
+
+
+class _Racer:
+    """One HiGHS run in its own thread, with an interrupt flag its callbacks read."""
+
+    def __init__(self, h: Any, any_done: threading.Event) -> None:
+        self.h, self.any_done = h, any_done
+        self.stop, self.done = threading.Event(), threading.Event()
+        self.callbacks = (h.cbSimplexInterrupt, h.cbIpmInterrupt, h.cbMipInterrupt)
+        for cb in self.callbacks:
+            cb.subscribe(self._check)
+        threading.Thread(target=self._main, name=HIGHS_THREAD, daemon=True).start()
+
+    def _check(self, e: Any) -> None:
+        if self.stop.is_set():
+            e.interrupt()
+
+    def _main(self) -> None:
+        try:
+            self.h.run()
+        finally:
+            self.done.set()
+            self.any_done.set()
+
+    def release(self) -> None:
+        for cb in self.callbacks:
+            cb.unsubscribe(self._check)
 
 
 HIGHS_THREAD = "uavmilp-highs"
@@ -250,13 +298,6 @@ GRACE_S = 1.5  # after asking HiGHS to stop, how long to wait before abandoning 
 def running_highs_threads() -> int:
     """HiGHS runs that were abandoned and have not ended yet (the CLI exits without waiting for them)."""
     return sum(1 for t in threading.enumerate() if t.name == HIGHS_THREAD and t.is_alive())
-
-
-def _run_here(h: Any, done: threading.Event) -> None:
-    try:
-        h.run()
-    finally:
-        done.set()
 
 
 def lp_bound(
@@ -291,7 +332,10 @@ class MipRun:
     """What a MIP search ended with.
 
     ``dual_bound`` is HiGHS's proven dual bound (never its objective: at a gap
-    tolerance HiGHS says "optimal" with an objective above the bound).
+    tolerance HiGHS says "optimal" with an objective above the bound). In a
+    portfolio, the answer is the winner's (``racer``, its index) and the dual
+    bound the best any racer proved on the same model; ``nodes`` are the
+    winner's.
     """
 
     termination: Termination
@@ -301,10 +345,17 @@ class MipRun:
     dual_bound: float | None
     nodes: int
     seconds: float
+    racer: int = 0
+    racers: int = 1
+    abandoned: tuple[int, ...] = ()  # racers that did not stop in time: their instances are not to be reused
+
+
+# A race is settled by an answer, not by a limit: the others are stopped then.
+_SETTLED = ("kOptimal", "kInfeasible", "kSolutionLimit", "kObjectiveBound")
 
 
 def solve_mip(
-    h: Any,
+    h: Any | list[Any],
     clock: Clock,
     gap: float | None,
     progress: Progress,
@@ -313,46 +364,95 @@ def solve_mip(
 ) -> MipRun:
     """Run the search in ``h`` within ``clock``, with incumbent / bound progress lines.
 
+    ``h`` may be a list of Highs instances holding the same model (a
+    portfolio, differing in seeds or starts): they run at once, the first to
+    settle the question wins and the others are stopped (:func:`race`).
     ``objective`` names what the lines report (the fleet, or the moves of a
     fixed-fleet step, which is at least 0).
     """
-    hs = _highspy()
+    hs_ = _highspy()
+    racers = h if isinstance(h, list) else [h]
     extra: list[Option] = [] if gap is None else [("mip_rel_gap", float(gap))]
-    set_options(h, [*_time_limit(clock.left()), *extra, *options])
+    for one in racers:
+        set_options(one, [*_time_limit(clock.left()), *extra, *options])
     last = [-math.inf]
     floor = 0.0 if objective == "moves" else -math.inf
-    watch = _Watch()
-    columns = int(h.getNumCol())
+    watches = [_Watch() for _ in racers]
+    columns = int(racers[0].getNumCol())
+    lock = threading.Lock()
 
-    def report(e: Any) -> None:
-        if watch.abandoned:
-            return
-        out = e.data_out
-        improving = e.callback_type == hs.cb.HighsCallbackType.kCallbackMipImprovingSolution
-        if math.isfinite(out.mip_dual_bound):
-            watch.dual_bound = float(out.mip_dual_bound)
-        watch.nodes = int(out.mip_node_count)
-        if improving and len(out.mip_solution) == columns:
-            watch.x, watch.objective = np.array(out.mip_solution, dtype=float), float(out.objective_function_value)
-        now = time.perf_counter()
-        if improving or now - last[0] >= 2.0:
-            last[0] = now
-            inc = "none yet" if not math.isfinite(out.mip_primal_bound) else f"{out.mip_primal_bound:g}"
-            low = max(floor, out.mip_dual_bound) if math.isfinite(out.mip_dual_bound) else None
-            bnd = "-" if low is None else f"{low:.3f}"
-            progress.say(f"best {objective} {inc}, bound {bnd}, {out.mip_node_count} nodes")
+    def reporter(watch: _Watch) -> Callable[[Any], None]:
+        def report(e: Any) -> None:
+            if watch.abandoned:
+                return
+            out = e.data_out
+            improving = e.callback_type == hs_.cb.HighsCallbackType.kCallbackMipImprovingSolution
+            with lock:
+                if math.isfinite(out.mip_dual_bound):
+                    watch.dual_bound = float(out.mip_dual_bound)
+                watch.nodes = int(out.mip_node_count)
+                if improving and len(out.mip_solution) == columns:
+                    watch.x, watch.objective = (
+                        np.array(out.mip_solution, dtype=float),
+                        float(out.objective_function_value),
+                    )
+                now = time.perf_counter()
+                if improving or now - last[0] >= 2.0:
+                    last[0] = now
+                    progress.say(_line(watches, objective, floor))
 
-    h.cbMipImprovingSolution.subscribe(report)
-    h.cbMipInterrupt.subscribe(report)
+        return report
+
+    reports = [reporter(w) for w in watches]
+    for one, report in zip(racers, reports):
+        one.cbMipImprovingSolution.subscribe(report)
+        one.cbMipInterrupt.subscribe(report)
+    settled = {getattr(hs_.HighsModelStatus, name) for name in _SETTLED}
     t0 = time.perf_counter()
-    if not run(h, clock, watch):  # HiGHS did not stop in time: what its callbacks last saw
-        term = Termination.INTERRUPTED if clock.interrupted else Termination.TIME_LIMIT
-        what = "abandoned after an interrupt" if clock.interrupted else "abandoned past the time limit"
-        seconds = time.perf_counter() - t0
-        return MipRun(term, what, watch.x, watch.objective, watch.dual_bound, watch.nodes, seconds)
-    h.cbMipImprovingSolution.unsubscribe(report)
-    h.cbMipInterrupt.unsubscribe(report)
-    return _mip_run(h, time.perf_counter() - t0)
+    ended = race(racers, clock, watches, decisive=lambda one: one.getModelStatus() in settled)
+    seconds = time.perf_counter() - t0
+    for one, report, done in zip(racers, reports, ended):
+        if done:
+            one.cbMipImprovingSolution.unsubscribe(report)
+            one.cbMipInterrupt.unsubscribe(report)
+    runs = [
+        _mip_run(one, seconds) if done else _abandoned(w, clock, seconds)
+        for one, w, done in zip(racers, watches, ended)
+    ]
+    return _winner(runs, settled={termination_of(s) for s in settled} | {Termination.GAP_LIMIT})
+
+
+def _line(watches: list[_Watch], objective: str, floor: float) -> str:
+    """One progress line over a portfolio: the best incumbent and bound of any racer, and all nodes."""
+    incs = [w.objective for w in watches if w.objective is not None]
+    duals = [w.dual_bound for w in watches if w.dual_bound is not None]
+    inc = "none yet" if not incs else f"{min(incs):g}"
+    bnd = "-" if not duals else f"{max(floor, max(duals)):.3f}"
+    return f"best {objective} {inc}, bound {bnd}, {sum(w.nodes for w in watches)} nodes"
+
+
+def _abandoned(watch: _Watch, clock: Clock, seconds: float) -> MipRun:
+    """A run that did not stop in time: what its callbacks last saw."""
+    term = Termination.INTERRUPTED if clock.interrupted else Termination.TIME_LIMIT
+    what = "abandoned after an interrupt" if clock.interrupted else "abandoned past the time limit"
+    return MipRun(term, what, watch.x, watch.objective, watch.dual_bound, watch.nodes, seconds)
+
+
+def _winner(runs: list[MipRun], settled: set[Termination]) -> MipRun:
+    """The racer whose answer stands: the first that settled the question (else the best
+    incumbent), with the best dual bound of all (each is proven on the same model)."""
+    answered = [i for i, r in enumerate(runs) if r.termination in settled]
+    with_x = [i for i, r in enumerate(runs) if r.objective is not None]
+    if answered:
+        i = answered[0]
+    elif with_x:
+        i = min(with_x, key=lambda j: runs[j].objective or 0.0)
+    else:
+        i = 0
+    duals = [r.dual_bound for r in runs if r.dual_bound is not None]
+    best = max(duals) if duals else None
+    gone = tuple(j for j, r in enumerate(runs) if r.highs_status.startswith("abandoned"))
+    return dataclasses.replace(runs[i], dual_bound=best, racer=i, racers=len(runs), abandoned=gone)
 
 
 def _mip_run(h: Any, seconds: float) -> MipRun:

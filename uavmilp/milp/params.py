@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -16,6 +17,14 @@ from ..errors import InputError
 
 MAX_THREADS = 256
 """Most HiGHS threads a run may ask for: beyond it each thread's memory alone would exhaust a large machine."""
+
+
+def available_cores() -> int:
+    """The cores this process may run on (what ``threads=None`` means)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 def _opt(flag: str, help: str, **extra: Any) -> dict[str, Any]:
@@ -38,7 +47,13 @@ class MilpParams:
         It applies where HiGHS minimises F: ``search="min-fleet"``, and the
         last stage of the descent (its fixed-fleet steps ask yes or no).
     threads
-        Threads HiGHS may use, 1 to ``MAX_THREADS``. None: HiGHS's choice.
+        Cores the run may use, 1 to ``MAX_THREADS`` (at most the machine's).
+        The descent asks each of its questions of a portfolio of that many
+        HiGHS runs at once, one thread each, differing in their random seed;
+        the first answer wins (docs/bounds.md). The LP bound and the
+        ``min-fleet`` search give HiGHS that many threads. None: every core
+        of the machine. 1: one HiGHS run at a time, which makes a run
+        repeatable.
     formulation
         A name in ``uavmilp.milp.FORMULATIONS``: ``aggregated`` (the
         symmetry-free flow, default) or ``paper`` (the paper's x/y/z model).
@@ -96,7 +111,14 @@ class MilpParams:
             "relative gap at which to stop minimising the fleet, a fraction (0.05 = 5 %%; default: HiGHS's 1e-4)",
         ),
     )
-    threads: int | None = field(default=None, metadata=_opt("--threads", "threads HiGHS may use (default: its own)"))
+    threads: int | None = field(
+        default=None,
+        metadata=_opt(
+            "--threads",
+            "cores the run may use: the descent races that many HiGHS runs (seeds) on each question "
+            "(default: every core; 1 makes a run repeatable)",
+        ),
+    )
     formulation: str = field(
         default="aggregated", metadata=_opt("--formulation", "MILP formulation (default: aggregated)")
     )

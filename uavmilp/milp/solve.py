@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,14 +34,15 @@ import numpy as np
 from ..errors import InputError
 from ..instance import SlottedInstance
 from ..progress import Clock, OutOfTime, Progress
-from ..result import BoundSource, MilpStats, Termination
+from ..result import BoundSource, MilpStats, ProofStep, Termination
 from ..schedule import Schedule
 from ..verify import verify
 from . import FORMULATIONS
 from .formulation import BuildSpec, BuiltModel, Formulation, Kind, ModelTooLarge, NoCoverArc, OwnSearch
-from .highs import Option, ceil_bound, lp_bound, new_highs, set_options, set_start, solve_mip
+from .highs import MipRun, Option, ceil_bound, lp_bound, new_highs, set_options, set_start, solve_mip
 from .highs import load as load_highs
-from .params import MilpParams
+from .highs import version as _highs_version
+from .params import MilpParams, available_cores
 
 COMBINATORIAL = BoundSource.COMBINATORIAL
 
@@ -97,9 +97,8 @@ class MilpOutcome:
 def highs_options(params: MilpParams) -> tuple[Option, ...]:
     """The HiGHS options of every run: the thread count, then the user's passthrough."""
     # More threads than cores only cost memory (each HiGHS worker keeps its own search state).
-    cores = os.cpu_count() or 1
-    threads: tuple[Option, ...] = () if params.threads is None else (("threads", min(params.threads, cores)),)
-    return (*threads, *params.highs_options)
+    cores = available_cores()
+    return (("threads", min(params.threads or cores, cores)), *params.highs_options)
 
 
 def run_milp(
@@ -470,6 +469,9 @@ def _descend(
        usually find a better schedule in seconds.
     3. What is left: HiGHS minimises F between the bound and the incumbent, whose
        dual bound (root cuts, branching) can prove what the fixed-fleet runs could not.
+
+    With more than one core, every question is asked of a portfolio of HiGHS runs
+    at once (:func:`_portfolio`); the first answer wins.
     """
     d = _Descent(run, h, model, spec, bound, source)
     t0 = time.perf_counter()
@@ -490,11 +492,33 @@ def _descend(
     return d.outcome(stats)
 
 
+def racers(params: MilpParams) -> int:
+    """How many HiGHS runs race on each question of the descent: the cores the run may use."""
+    return max(1, min(params.threads or MAX_RACERS, available_cores(), MAX_RACERS))
+
+
+MAX_RACERS = 8  # beyond a few seeds a portfolio gains little and every racer holds a copy of the model
+RACER_BYTES_PER_NONZERO = 400  # a HiGHS copy of the model with its search state (a policy, generous)
+
+
+def _portfolio_size(run: _Run, model: BuiltModel) -> int:
+    """One racer per core the run may use, as many as fit the memory limit (docs/bounds.md)."""
+    m = model.matrix
+    each = RACER_BYTES_PER_NONZERO * (m.a.nnz + m.columns + m.rows)
+    return min(racers(run.params), max(1, int(run.params.memory_limit_gb * 1e9 // max(each, 1))))
+
+
 class _Descent:
-    """State of one feasibility descent: the bound, the incumbent, the steps."""
+    """State of one feasibility descent: the bound, the incumbent, the steps (the proof log)."""
 
     def __init__(self, run: _Run, h: Any, model: BuiltModel, spec: BuildSpec, bound: int, source: BoundSource) -> None:
-        self.run, self.h, self.model, self.spec = run, h, model, spec
+        self.run, self.model, self.spec = run, model, spec
+        # The portfolio: h and copies of its model that differ in HiGHS's random seed, one per core. MIP run
+        # times vary a lot with the seed, so racing seeds cuts the time to an answer (benchmarks/exact_scale.py).
+        n = _portfolio_size(run, model)
+        if n > 1:
+            set_options(h, [("threads", 1)])  # one core per racer: the portfolio is the parallelism
+        self.hs = [h, *(self._copy(i) for i in range(1, n))]
         self.bound, self.source = bound, source
         warm = run.warm
         # A verified fleet needs no second look, unless forced (then the model's own schedule is wanted).
@@ -504,13 +528,34 @@ class _Descent:
         self.upper: float = min(ends) if ends else math.inf  # a schedule with this fleet is known
         self.low = bound  # the least fleet the model has not ruled out (self.bound: for the real instance)
         self.found: Schedule | None = None
-        self.steps: list[tuple[int, str]] = []
+        self.steps: list[ProofStep] = []
         self.notes: list[str] = []
         self.last: Any = None
         self.infeasible_to: float | None = None  # fleets up to this one proven impossible
+        self.engine = f"HiGHS {_highs_version()}"
 
     def closed(self) -> bool:
         return self.low >= self.upper
+
+    def _copy(self, seed: int) -> Any:
+        """A fresh HiGHS instance with the model (no MIP start: every step changes the objective or the
+        bounds, which drops a start anyway)."""
+        options = (*self.model.highs_options, *self.run.options, ("threads", 1), ("random_seed", seed))
+        return load_highs(self.model.matrix, options)
+
+    def _log(self, k: int, outcome: str, mip: MipRun | None = None, model: str | None = None) -> None:
+        name = model or f"the {self.run.formulation.name} model"
+        if mip is None:
+            self.steps.append(ProofStep(k, outcome, self.engine, name))
+            return
+        seconds = round(mip.seconds, 3)
+        self.steps.append(ProofStep(k, outcome, self.engine, name, mip.nodes, seconds, mip.racer, mip.racers))
+
+    def _mip(self, clock: Clock, gap: float | None, objective: str, options: list[Option]) -> MipRun:
+        mip = solve_mip(self.hs, clock, gap, self.run.progress, objective, options=options)
+        if mip.abandoned and not clock.interrupted:  # a run that would not stop ends on its own; never reuse it
+            self.hs = [self._copy(i) if i in mip.abandoned else h for i, h in enumerate(self.hs)]
+        return mip
 
     def _rule_out(self, below: int, source: BoundSource) -> None:
         """The model has no schedule with fewer than ``below`` UAVs."""
@@ -528,8 +573,10 @@ class _Descent:
         check = self.model.cross_check
         assert check is not None
         k = below - 1
+        t0 = time.perf_counter()
         verdict, schedule = check(k, self.run.clock.sub(0.5))
-        self.steps.append((k, f"network check: {verdict}"))
+        seconds = round(time.perf_counter() - t0, 3)
+        self.steps.append(ProofStep(k, f"network check: {verdict}", self.engine, "the state network", None, seconds))
         if verdict == "agrees":
             return below
         if schedule is not None and (self.found is None or schedule.fleet < self.found.fleet):
@@ -545,14 +592,13 @@ class _Descent:
         """Is there a schedule with at most k UAVs? (any one: moves as the objective)"""
         cost = self.model.search_cost
         assert cost is not None and self.model.matrix.fleet_cut_row is not None
-        self.h.changeColsCost(len(cost), np.arange(len(cost), dtype=np.int32), cost)
-        _fix_fleet(self.h, self.model, self.low, k)
+        for h in self.hs:
+            h.changeColsCost(len(cost), np.arange(len(cost), dtype=np.int32), cost)
+            _fix_fleet(h, self.model, self.low, k)
         with self.run.progress.phase(f"at most {k} UAVs", f"is there a schedule with at most {k} UAVs?"):
-            self.last = mip = solve_mip(
-                self.h, clock, None, self.run.progress, "moves", options=[("mip_max_improving_sols", 1)]
-            )
+            self.last = mip = self._mip(clock, None, "moves", [("mip_max_improving_sols", 1)])
         schedule = None if mip.x is None else _decode(self.run, self.model, mip.x, self.notes)
-        self.steps.append((k, "found" if schedule is not None else str(mip.termination)))
+        self._log(k, "found" if schedule is not None else str(mip.termination), mip)
         if schedule is not None:
             self.found, self.upper = schedule, min(k, schedule.fleet)
         elif mip.termination == Termination.INFEASIBLE and self.run.trusted:
@@ -575,17 +621,18 @@ class _Descent:
 
     def minimise(self) -> None:
         """min F in [low, upper - 1], no fixed fleet: the proof arm."""
-        m, h = self.model.matrix, self.h
-        h.changeColsCost(m.columns, np.arange(m.columns, dtype=np.int32), m.cost)
-        cols = np.arange(m.columns, dtype=np.int32)
-        h.changeColsBounds(m.columns, cols, m.col_lower, m.col_upper)
+        m = self.model.matrix
         assert m.fleet_cut_row is not None
         top = self.upper - 1
-        h.changeRowBounds(m.fleet_cut_row, float(self.low), float(top))
+        cols = np.arange(m.columns, dtype=np.int32)
+        for h in self.hs:
+            h.changeColsCost(m.columns, cols, m.cost)
+            h.changeColsBounds(m.columns, cols, m.col_lower, m.col_upper)
+            h.changeRowBounds(m.fleet_cut_row, float(self.low), float(top))
         with self.run.progress.phase("fewest UAVs", f"minimising the fleet between {self.low} and {top:g} UAVs"):
-            every = [("mip_max_improving_sols", 2**31 - 1)]
-            self.last = mip = solve_mip(h, self.run.clock, self.run.params.gap, self.run.progress, options=every)
-        self.steps.append((self.low, f"min-fleet {mip.termination}"))
+            every: list[Option] = [("mip_max_improving_sols", 2**31 - 1)]
+            self.last = mip = self._mip(self.run.clock, self.run.params.gap, "fleet", every)
+        self._log(self.low, f"min-fleet {mip.termination}", mip)
         schedule = None if mip.x is None else _decode(self.run, self.model, mip.x, self.notes)
         if schedule is not None:
             self.found = schedule

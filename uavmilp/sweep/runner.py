@@ -12,6 +12,7 @@ finished row is kept and the runs in progress get none.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import multiprocessing
 import os
 import signal
@@ -398,7 +399,7 @@ def _run_pooled(todo: list[Task], workers: int, run: Run, sink: _Sink) -> None:
     pool = _Pool(workers, run)
     try:
         for t in todo:
-            pool.submit(t.run_id, t)
+            pool.submit(t.run_id, _cores_shared(t, workers))
         for _ in todo:
             key, kind, value, seconds = pool.next_done()
             task = by_id[key]
@@ -411,6 +412,16 @@ def _run_pooled(todo: list[Task], workers: int, run: Run, sink: _Sink) -> None:
         pool.stop()
         raise
     pool.close()
+
+
+def _cores_shared(task: Task, workers: int) -> Task:
+    """A MILP run that names no thread count gets its share of the cores: parallel runs whose
+    portfolios each took every core would only slow one another (docs/choices.md)."""
+    from ..milp.params import available_cores
+
+    if task.method != "milp" or "threads" in task.params:
+        return task
+    return dataclasses.replace(task, params={**task.params, "threads": max(1, available_cores() // workers)})
 
 
 def _run_dask(todo: list[Task], address: str, run: Run, sink: _Sink) -> None:
