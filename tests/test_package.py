@@ -91,7 +91,7 @@ def test_import_graph_has_no_cycle():
     assert len(graph) > 20  # the walk saw the package
 
 
-def test_only_the_solve_side_imports_pyomo_or_highspy():
+def test_only_the_solve_side_imports_a_solver():
     for path in PKG.rglob("*.py"):
         rel = path.relative_to(PKG).as_posix()
         roots = set()
@@ -100,7 +100,7 @@ def test_only_the_solve_side_imports_pyomo_or_highspy():
                 roots |= {a.name.split(".")[0] for a in node.names}
             elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
                 roots.add(node.module.split(".")[0])
-        if roots & {"pyomo", "highspy"}:
+        if roots & {"pyomo", "highspy", "pyscipopt"}:
             assert rel.startswith(SOLVER_SIDE), f"{rel} imports a solver"
 
 
@@ -130,7 +130,7 @@ def test_help_shows_the_api():
 def test_importing_data_types_loads_no_solver_and_no_matplotlib():
     code = (
         "import sys, uavmilp; uavmilp.read_instance; uavmilp.verify;"
-        "print(sorted({m.split('.')[0] for m in sys.modules} & {'pyomo', 'highspy', 'matplotlib'}))"
+        "print(sorted({m.split('.')[0] for m in sys.modules} & {'pyomo', 'highspy', 'pyscipopt', 'matplotlib'}))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=PKG.parent)
     assert out.stdout.strip() == "[]"

@@ -42,6 +42,7 @@ def _methods_help() -> str:
 
 _METAVARS = {
     "time_limit_s": "S",
+    "certify_time_limit_s": "S",
     "gap": "G",
     "threads": "N",
     "resolution": "E",
@@ -368,7 +369,8 @@ def _solve(args: argparse.Namespace) -> int:
     print(json.dumps(result.to_dict()) if args.json else result.summary(), flush=True)
     if result.status == "interrupted":
         return 130
-    return 1 if result.status == "error" else 0
+    refuted = result.certificate is not None and result.certificate.verdict == "disagrees"
+    return 1 if result.status == "error" or refuted else 0
 
 
 def _verify(args: argparse.Namespace) -> int:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Literal, Protocol, runtime_checkable
 
 from .schedule import Schedule
 from .verify import Report
@@ -294,6 +294,74 @@ class Stats(Protocol):
         ...
 
 
+Verdict = Literal["agrees", "disagrees", "undecided"]
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """A second engine's answer on a result's bound (``--certify``, docs/bounds.md).
+
+    A bound L is the claim that no schedule has at most L - 1 UAVs; the
+    certificate is that question asked again on another engine or model.
+
+    Attributes
+    ----------
+    question_fleet
+        k = L - 1: "is there a schedule with at most k UAVs?"
+    engine
+        ``scip``, ``highs`` (a second model only), or ``none``.
+    model
+        ``state network`` or ``paper`` (empty when nothing ran).
+    verdict
+        ``agrees`` (the engine proves no such schedule), ``disagrees`` (it found
+        one, which the verifier accepts: ``schedule``) or ``undecided``.
+    termination
+        Why the engine stopped: ``infeasible`` (the proof), ``optimal`` (a
+        schedule found), ``time_limit``, ``interrupted``, ``too_large``,
+        ``unsupported`` (no second engine), ``solver_error``.
+    nodes
+        Branch-and-bound nodes, when the engine ran.
+    seconds
+        Wall-clock seconds of the check (model build included).
+    detail
+        A sentence on what happened, for people.
+    schedule
+        With ``disagrees``: the verified schedule with at most k UAVs.
+    """
+
+    question_fleet: int
+    engine: str
+    model: str
+    verdict: Verdict
+    termination: Termination
+    nodes: int | None
+    seconds: float
+    detail: str
+    schedule: Schedule | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``certificate`` object of ``uavmilp solve --json``."""
+        out: dict[str, Any] = {
+            "question_fleet": self.question_fleet,
+            "engine": self.engine,
+            "model": self.model,
+            "verdict": self.verdict,
+            "termination": str(self.termination),
+            "nodes": self.nodes,
+            "seconds": round(self.seconds, 6),
+            "detail": self.detail,
+        }
+        if self.schedule is not None:
+            out["schedule_uavs"] = self.schedule.fleet
+            out["schedule"] = self.schedule.to_dict()
+        return out
+
+    def summary(self) -> str:
+        """One line: the verdict, what the engine said, and its time."""
+        nodes = "" if self.nodes is None else f", {self.nodes} node{'' if self.nodes == 1 else 's'}"
+        return f"{self.verdict} (at most {self.question_fleet} UAVs?): {self.detail} ({self.seconds:.2f} s{nodes})"
+
+
 @dataclass(frozen=True)
 class Result:
     """The answer of one method on one instance.
@@ -331,6 +399,9 @@ class Result:
         Physical instances: a lower bound for the paper's continuous-time
         problem (minutes, flight-only energies). It bounds the slotted fleet
         too; how far it lies below ``bound`` is what the slots cost.
+    certificate
+        With ``MilpParams(certify=True)``: a second engine's answer on
+        ``bound`` (:class:`Certificate`), or None.
     """
 
     instance: str
@@ -348,6 +419,7 @@ class Result:
     message: str = ""
     stats: Stats | None = field(default=None, repr=False)
     continuous_bound: int | None = None
+    certificate: Certificate | None = None
 
     @property
     def additional_uavs(self) -> int | None:
@@ -364,8 +436,10 @@ class Result:
 
     @property
     def certified(self) -> bool:
-        """True when a proven bound equals the verified fleet."""
-        return self.verified and self.uavs is not None and self.bound is not None and self.bound >= self.uavs
+        """True when a proven bound equals the verified fleet (and no certificate refutes the bound)."""
+        refuted = self.certificate is not None and self.certificate.verdict == "disagrees"
+        proven = self.verified and self.uavs is not None and self.bound is not None and self.bound >= self.uavs
+        return proven and not refuted
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of ``uavmilp solve --json`` (keys in docs/formats.md)."""
@@ -391,6 +465,8 @@ class Result:
             out["violations"] = [str(v) for v in self.report.violations[:20]]
         if self.stats is not None:
             out.update(self.stats.to_dict(self.subareas))
+        if self.certificate is not None:
+            out["certificate"] = self.certificate.to_dict()
         return out
 
     def summary(self) -> str:
@@ -420,6 +496,8 @@ class Result:
         rows.append(("gap (UAVs - bound) / UAVs", "-" if gap is None else f"{100 * gap:.1f} %"))
         if self.certified:
             rows.append(("certified optimal", "yes, in the slotted model: the verified fleet equals the proven bound"))
+        if self.certificate is not None:
+            rows.append(("certificate", self.certificate.summary()))
         if self.stats is not None:
             rows += self.stats.summary_rows(self.subareas)
         rows.append(("time", f"{self.time_s:.3f} s"))
@@ -461,6 +539,7 @@ def _cycle_table(stats: CycleStats) -> str:
 
 __all__ = [
     "BoundSource",
+    "Certificate",
     "CycleInfo",
     "CycleStats",
     "MilpStats",

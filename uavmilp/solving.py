@@ -32,7 +32,7 @@ from .milp.params import MilpParams
 from .milp.solve import MilpOutcome, WarmStart, run_milp
 from .physical import PhysicalInstance
 from .progress import Clock, Progress
-from .result import BoundSource, Result, Stats, Status, Termination
+from .result import BoundSource, Certificate, MilpStats, Result, Stats, Status, Termination
 from .schedule import Schedule
 from .verify import Report, verify
 
@@ -170,7 +170,7 @@ def solve_milp(
         if warm is not None and warm.schedule.fleet <= bound and not params.force and params.export is None:
             msg = f"the {warm.method} schedule meets the combinatorial bound: optimal without a MILP solve"
             answer = _Answer(EXACT, warm.schedule, Termination.BOUND_MET, bound, BoundSource.COMBINATORIAL, message=msg)
-            return _finish(instance, slot, answer, own)
+            return _finish(instance, slot, answer, own, params, reporter)
         out = run_milp(slot, params, warm, bound, slot.max_uavs, own, reporter)
     except InputError:
         raise
@@ -180,7 +180,7 @@ def solve_milp(
     except Exception as exc:  # a solver failure is a status; the verified warm start stands
         why = f"the solver failed ({type(exc).__name__}: {exc})"
         out = _warm_outcome(warm, bound, Termination.SOLVER_ERROR, why)
-    return _finish(instance, slot, _milp_answer(out, warm), own)
+    return _finish(instance, slot, _milp_answer(out, warm), own, params, reporter)
 
 
 def _warm_outcome(warm: WarmStart | None, bound: int, term: Termination, why: str) -> MilpOutcome:
@@ -196,11 +196,22 @@ def _milp_answer(out: MilpOutcome, warm: WarmStart | None) -> _Answer:
     return _Answer(EXACT, out.schedule, term, bound, source, out.infeasible, message, out.stats)
 
 
-def _finish(instance: AnyInstance, slot: SlottedInstance, answer: _Answer, clock: Clock) -> Result:
-    """The Result; on an interrupted run, raised as :class:`Interrupted`."""
+def _finish(
+    instance: AnyInstance,
+    slot: SlottedInstance,
+    answer: _Answer,
+    clock: Clock,
+    params: MilpParams | None = None,
+    reporter: Progress | None = None,
+) -> Result:
+    """The Result, with a certificate when ``params.certify``; on an interrupted run,
+    raised as :class:`Interrupted`."""
     if clock.interrupted and answer.termination != Termination.INTERRUPTED:
         answer = _Answer(**{**answer.__dict__, "termination": Termination.INTERRUPTED})
-    result = _make_result(instance, slot, answer, clock)
+    certificate = None
+    if params is not None and params.certify and answer.termination != Termination.INTERRUPTED:
+        certificate = _certify(slot, answer, params, reporter)
+    result = _make_result(instance, slot, answer, clock, certificate)
     if result.status == Status.INTERRUPTED:
         raise Interrupted(result)
     return result
@@ -279,7 +290,36 @@ def _proven_infeasible(slot: SlottedInstance) -> str | None:
     return None
 
 
-def _make_result(instance: AnyInstance, slot: SlottedInstance, answer: _Answer, clock: Clock) -> Result:
+def _certify(
+    slot: SlottedInstance, answer: _Answer, params: MilpParams, reporter: Progress | None
+) -> Certificate | None:
+    """A second engine's answer on the result's bound (uavmilp.milp.certify), or None without a bound.
+
+    The check has a clock of its own: its own time limit, and a Ctrl-C during it
+    ends the check only (the certificate says so), never the result."""
+    from .milp.certify import certify
+
+    bound, _ = _best_bound(slot, answer)
+    if bound is None or answer.infeasible is not None:
+        return None
+    limit = params.certify_time_limit_s if params.certify_time_limit_s is not None else params.time_limit_s
+    formulation = answer.stats.formulation if isinstance(answer.stats, MilpStats) else None
+    clock = Clock(limit)
+    progress = Progress(None if reporter is None else reporter.stream, clock)
+    return certify(
+        slot,
+        bound,
+        memory_limit_gb=params.memory_limit_gb,
+        threads=params.threads,
+        avoid_model=formulation,
+        progress=progress,
+        clock=clock,
+    )
+
+
+def _make_result(
+    instance: AnyInstance, slot: SlottedInstance, answer: _Answer, clock: Clock, certificate: Certificate | None = None
+) -> Result:
     """The one place a Result is built: verify, combine bounds, apply the status rule."""
     continuous = continuous_bound(instance) if isinstance(instance, PhysicalInstance) else None
     bound, source = _best_bound(slot, answer)
@@ -302,6 +342,7 @@ def _make_result(instance: AnyInstance, slot: SlottedInstance, answer: _Answer, 
         message=message,
         stats=answer.stats,
         continuous_bound=continuous,
+        certificate=certificate,
     )
 
 

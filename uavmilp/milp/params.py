@@ -83,6 +83,14 @@ class MilpParams:
         bound (as ``force``). With a two-sided discretisation the relaxed
         model goes to ``<stem>-relaxed<suffix>`` and the conservative one, when
         it is solved, to the file itself.
+    certify
+        After the solve, ask a second engine whether some schedule has at
+        most ``bound - 1`` UAVs (``Result.certificate``, docs/bounds.md):
+        SCIP on the exact state network when pyscipopt is installed (the
+        ``certify`` extra), else HiGHS on a second model.
+    certify_time_limit_s
+        Seconds for that check, on top of the solve. None: ``time_limit_s``
+        again (no limit when that is None).
     """
 
     time_limit_s: float | None = field(
@@ -158,8 +166,26 @@ class MilpParams:
         ),
     )
 
+    certify: bool = field(
+        default=False,
+        metadata=_opt(
+            "--certify",
+            "after the solve, re-prove the bound on a second engine: is there a schedule with at most bound - 1 "
+            "UAVs? (SCIP on the state network if pyscipopt is installed, else HiGHS on a second model); prints "
+            "agrees, disagrees or undecided",
+        ),
+    )
+    certify_time_limit_s: float | None = field(
+        default=None,
+        metadata=_opt(
+            "--certify-time-limit",
+            "seconds for --certify, on top of the solve (default: the --time-limit again; none if that is unset)",
+        ),
+    )
+
     def __post_init__(self) -> None:
         _positive("time_limit_s", self.time_limit_s)
+        _positive("certify_time_limit_s", self.certify_time_limit_s)
         _positive("resolution", self.resolution)
         _positive("memory_limit_gb", self.memory_limit_gb, optional=False)
         if self.gap is not None:
@@ -177,7 +203,7 @@ class MilpParams:
             raise InputError("search", self.search, 'must be "descent" or "min-fleet"')
         if self.export is not None and not str(self.export).lower().endswith((".lp", ".mps")):
             raise InputError("export", self.export, "must end in .lp or .mps")
-        for name in ("auto_resolution", "warm_start", "symmetry", "force", "verbose"):
+        for name in ("auto_resolution", "warm_start", "symmetry", "force", "verbose", "certify"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "must be true or false")
 
