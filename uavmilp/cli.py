@@ -276,13 +276,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 def console_main() -> None:
     """The ``uavmilp`` console script: :func:`main`, then exit.
 
-    A HiGHS run that had to be abandoned after Ctrl-C (uavmilp.milp.highs.run)
-    may still be winding down in its thread: the process then exits at once
+    A HiGHS or SCIP run that had to be abandoned after Ctrl-C (uavmilp.milp.highs.run,
+    uavmilp.milp.certify) may still be winding down in its thread: the process then exits at once
     instead of waiting for it (the answer is already printed)."""
     code = main()
+    from .milp.certify import running_scip_threads
     from .milp.highs import running_highs_threads
 
-    if running_highs_threads():
+    if running_highs_threads() or running_scip_threads():
         with contextlib.suppress(Exception):
             sys.stdout.flush()
             sys.stderr.flush()

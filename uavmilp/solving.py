@@ -335,7 +335,7 @@ def _make_result(
         subareas=slot.subareas,
         bound=bound,
         bound_source=source,
-        time_s=clock.elapsed(),
+        time_s=clock.elapsed() - (0.0 if certificate is None else certificate.seconds),  # the solve alone
         verified=uavs is not None,
         schedule=schedule,
         report=report,

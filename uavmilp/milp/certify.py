@@ -6,7 +6,7 @@ LP, descent, dual bound, relaxed or sortie LP), on a second engine or model:
 
 1. SCIP (pyscipopt, the ``certify`` extra) on the exact state network: the
    aggregated formulation's matrix with the fleet row and every arc flow
-   capped at L - 1 (the "at most k" of the descent), no objective;
+   capped at L - 1 (the "at most k" of the descent), the moves as objective;
 2. without SCIP, HiGHS on a second model: the paper's x/y/z model with L - 1
    candidate UAVs (horizon mode), or the state network when the bound came
    from the paper model; else no second engine, and the answer says so.
@@ -158,14 +158,20 @@ def _network(instance: SlottedInstance, k: int, memory_limit_gb: float, progress
 
 def at_most(net: Any, k: int) -> MatrixModel:
     """The state network's matrix asking for a schedule with at most ``k`` UAVs:
-    the fleet row at most k and every column (arc flows, F) capped at k, no objective."""
+    the fleet row at most k and every column (arc flows, F) capped at k.
+
+    The objective is the number of moves, as in the descent: any schedule answers,
+    but the flat objective leaves the flow LP so degenerate that SCIP took about 24 s
+    instead of 6 s to prove line-5-T48 (``generate("line", n=5, horizon=48)``) at 8 UAVs
+    infeasible (one run each, the root LP in both)."""
     from .aggregated import matrix_from_network
 
     m = matrix_from_network(net, 0, k)
     assert m.fleet_cut_row is not None
     upper = m.row_upper.copy()
     upper[m.fleet_cut_row] = float(k)
-    return dataclasses.replace(m, cost=np.zeros(m.columns), row_upper=upper)
+    moves = np.append((net.arc_kind == MOVE).astype(float), 0.0)
+    return dataclasses.replace(m, cost=moves, row_upper=upper)
 
 
 def _judge(
@@ -239,11 +245,18 @@ def _scip_model(m: MatrixModel, memory_limit_gb: float, clock: Clock) -> tuple[A
                 scip.chgLhs(cons, lo)
         if r % 1000 == 0:
             clock.check()
+    scip.setObjective(scip_mod.quicksum(float(m.cost[j]) * xs[j] for j in np.nonzero(m.cost)[0]), "minimize")
     scip.setParam("limits/solutions", 1)  # any schedule answers the question
     return scip, xs
 
 
 GRACE_S = 5.0  # after asking SCIP to stop, how long to wait before giving up on it
+SCIP_THREAD = "uavmilp-scip"
+
+
+def running_scip_threads() -> int:
+    """SCIP runs left to end on their own (the CLI exits without waiting for them)."""
+    return sum(1 for t in threading.enumerate() if t.name == SCIP_THREAD and t.is_alive())
 
 
 def _run_scip(scip: Any, clock: Clock) -> tuple[str, bool]:
@@ -266,7 +279,7 @@ def _run_scip(scip: Any, clock: Clock) -> tuple[str, bool]:
         finally:
             done.set()
 
-    threading.Thread(target=work, name="uavmilp-scip", daemon=True).start()
+    threading.Thread(target=work, name=SCIP_THREAD, daemon=True).start()
     asked = math.inf
     while not done.is_set():
         try:
@@ -294,8 +307,6 @@ def _highs_network(
     if isinstance(net, str):
         return Certificate(k, "highs", NETWORK, "undecided", Termination.TOO_LARGE, None, 0.0, net)
     h = load(at_most(net, k), _threads(threads))
-    cost = np.append((net.arc_kind == MOVE).astype(float), 0.0)  # moves: a far less degenerate LP than none
-    h.changeColsCost(len(cost), np.arange(len(cost), dtype=np.int32), cost)
     with progress.phase("certify", f"HiGHS on the state network: is there a schedule with at most {k} UAVs?"):
         mip = solve_mip(h, clock, None, progress, "moves", options=[("mip_max_improving_sols", 1)])
     if mip.x is not None:
@@ -342,4 +353,4 @@ def _threads(threads: int | None) -> list[tuple[str, bool | int | float | str]]:
     return [] if threads is None else [("threads", threads)]
 
 
-__all__ = ["NETWORK", "PAPER", "at_most", "certify", "scip_available"]
+__all__ = ["NETWORK", "PAPER", "at_most", "certify", "running_scip_threads", "scip_available"]
