@@ -1,9 +1,11 @@
 """``--certify``: how long SCIP takes to re-prove a bound, against the solve that found it.
 
-    python benchmarks/certify.py [--time-limit 300] [--only NAME]
+    python benchmarks/certify.py [--time-limit 300] [--only NAME,NAME]
 
 For each instance (line-4-T36, line-5-T36, random-7-s1-T36, line-5-T48 of
-``uavmilp generate``): ``uavmilp.solve(inst, "milp", MilpParams(threads=1,
+``uavmilp generate``, and three library instances whose bound the descent
+proved when the library was built: bench-uniform-grid-2x2-P12,
+uniform-grid-3x3-P20, both periodic, and random-6-s1-T36): ``uavmilp.solve(inst, "milp", MilpParams(threads=1,
 certify=True))``, then the certificate SCIP gives for the result's bound L
 (is there a schedule with at most L - 1 UAVs, on the exact state network?),
 and beside it HiGHS asked the same question on the same network
@@ -20,10 +22,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 
-from uavmilp import MilpParams, solve
+from uavmilp import MilpParams, read_instance, solve
+from uavmilp.discretize import as_slotted
 from uavmilp.generate import generate
 from uavmilp.milp import certify as cert
 from uavmilp.progress import Clock, silent
@@ -33,11 +37,15 @@ INSTANCES = {
     "line-5-T36": dict(family="line", n=5, horizon=36),
     "random-7-s1-T36": dict(family="random", n=7, seed=1, horizon=36),
     "line-5-T48": dict(family="line", n=5, horizon=48),
+    "bench-uniform-grid-2x2-P12": dict(file="bench/bench-uniform-grid-2x2-P12.json"),
+    "uniform-grid-3x3-P20": dict(file="periodic/uniform-grid-3x3-P20.json"),
+    "random-6-s1-T36": dict(file="scale/random-6-s1-T36.json"),
 }
+LIB = Path(__file__).resolve().parent.parent / "instances" / "lib"
 
 
 def row(name: str, spec: dict, time_limit_s: float) -> dict:
-    inst = generate(spec.pop("family"), **spec)
+    inst = as_slotted(read_instance(LIB / spec["file"])) if "file" in spec else generate(spec.pop("family"), **spec)
     r = solve(inst, "milp", MilpParams(threads=1, time_limit_s=time_limit_s, certify=True))
     c = r.certificate
     assert c is not None and r.bound is not None
@@ -69,14 +77,14 @@ def row(name: str, spec: dict, time_limit_s: float) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--time-limit", type=float, default=300.0, help="seconds for each solve and each check")
-    ap.add_argument("--only", help="one instance name")
+    ap.add_argument("--only", help="instance names, comma-separated")
     args = ap.parse_args(argv)
     if not cert.scip_available():
         print("pyscipopt is not installed (pip install 'uavmilp[certify]')", file=sys.stderr)
         return 2
     rows = []
     for name, spec in INSTANCES.items():
-        if args.only and name != args.only:
+        if args.only and name not in args.only.split(","):
             continue
         rows.append(row(name, dict(spec), args.time_limit))
         print(pd.DataFrame(rows[-1:]).to_string(index=False), file=sys.stderr, flush=True)

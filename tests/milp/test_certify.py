@@ -143,3 +143,15 @@ def test_certify_time_limit_must_be_positive():
     with pytest.raises(InputError) as err:
         MilpParams(certify="yes")  # type: ignore[arg-type]
     assert err.value.field == "certify"
+
+
+def test_a_failing_check_is_undecided_and_the_result_stands(monkeypatch):
+    def broken(*args, **kwargs):
+        raise RuntimeError("SCIP went away")
+
+    monkeypatch.setattr(cert, "_scip", broken)
+    monkeypatch.setattr(cert, "_highs_paper", broken)
+    r = uavmilp.solve(LINE3, "milp", MilpParams(certify=True, threads=1))
+    assert r.status == "optimal" and r.certificate is not None
+    assert r.certificate.verdict == "undecided" and r.certificate.termination == Termination.SOLVER_ERROR
+    assert "SCIP went away" in r.certificate.detail

@@ -33,6 +33,7 @@ from ..progress import Clock, OutOfTime, Progress
 from ..result import Certificate, Termination
 from ..schedule import MOVE, Schedule
 from ..verify import verify
+from .formulation import NoCoverArc
 from .highs import MatrixModel
 
 NETWORK = "state network"
@@ -132,6 +133,12 @@ def certify(
     except OutOfTime as exc:
         term = Termination.INTERRUPTED if clock.interrupted else Termination.TIME_LIMIT
         cert = Certificate(k, "none", "", "undecided", term, None, 0.0, f"{exc} while building the model")
+    except NoCoverArc as exc:  # the exact network has no way to cover (j, t): no schedule at all
+        why = f"{exc}: no schedule exists"
+        cert = Certificate(k, "none", NETWORK, "agrees", Termination.INFEASIBLE, None, 0.0, why)
+    except Exception as exc:  # the check's failure is its answer; the result stands
+        why = f"the check failed ({type(exc).__name__}: {exc})"
+        cert = Certificate(k, "none", "", "undecided", Termination.SOLVER_ERROR, None, 0.0, why)
     return dataclasses.replace(cert, seconds=round(time.perf_counter() - t0, 4))
 
 
