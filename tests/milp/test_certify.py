@@ -52,6 +52,7 @@ def test_a_refuted_bound_is_not_certified():
     assert dataclasses.replace(r, certificate=agreed).certified
     assert not dataclasses.replace(r, certificate=refuted).certified
     assert dataclasses.replace(r, certificate=refuted).to_dict()["certificate"]["verdict"] == "disagrees"
+    assert "disagrees (at most 4 UAVs?): found one" in dataclasses.replace(r, certificate=refuted).summary()
 
 
 @needs_scip
@@ -155,3 +156,18 @@ def test_a_failing_check_is_undecided_and_the_result_stands(monkeypatch):
     assert r.status == "optimal" and r.certificate is not None
     assert r.certificate.verdict == "undecided" and r.certificate.termination == Termination.SOLVER_ERROR
     assert "SCIP went away" in r.certificate.detail
+
+
+@needs_scip
+def test_a_ctrl_c_while_scip_runs_asks_it_to_stop():
+    """The waiting thread marks the check's clock interrupted; SCIP is asked to stop (interruptSolve)."""
+    import threading
+
+    from uavmilp.progress import Clock
+
+    inst = generate("line", n=5, horizon=48)  # SCIP needs seconds to prove 8 UAVs too few
+    clock = Clock()
+    threading.Timer(0.5, clock.interrupt).start()
+    c = cert.certify(inst, 9, clock=clock)
+    assert c.verdict == "undecided" and c.termination == Termination.INTERRUPTED
+    assert "interrupted" in c.detail and c.seconds < 5

@@ -216,8 +216,7 @@ def _scip(instance: SlottedInstance, k: int, memory_limit_gb: float, progress: P
     if term == Termination.INFEASIBLE:
         detail = f"SCIP proves that no schedule has at most {k} UAVs on the exact state network"
         return Certificate(k, "scip", NETWORK, "agrees", term, nodes, 0.0, detail)
-    detail = f"SCIP stopped ({status}) without an answer"
-    return Certificate(k, "scip", NETWORK, "undecided", term, nodes, 0.0, detail)
+    return Certificate(k, "scip", NETWORK, "undecided", term, nodes, 0.0, _open(k, f"SCIP ({status})", term))
 
 
 def _scip_model(m: MatrixModel, memory_limit_gb: float, clock: Clock) -> tuple[Any, list[Any]]:
@@ -349,7 +348,15 @@ def _highs_verdict(k: int, model: str, term: Termination, nodes: int) -> Certifi
     if term == Termination.INFEASIBLE:
         detail = _no_scip(f"HiGHS proves that no schedule has at most {k} UAVs on the {model} model")
         return Certificate(k, "highs", model, "agrees", term, nodes, 0.0, detail)
-    return Certificate(k, "highs", model, "undecided", term, nodes, 0.0, _no_scip(f"HiGHS stopped ({term})"))
+    return Certificate(k, "highs", model, "undecided", term, nodes, 0.0, _no_scip(_open(k, "HiGHS", term)))
+
+
+def _open(k: int, engine: str, term: Termination) -> str:
+    why = {
+        Termination.TIME_LIMIT: "reached the check's time limit",
+        Termination.INTERRUPTED: "was interrupted (Ctrl-C or SIGTERM)",
+    }.get(term, f"stopped ({term})")
+    return f"{engine} {why} before deciding whether some schedule has at most {k} UAVs"
 
 
 def _no_scip(text: str) -> str:
