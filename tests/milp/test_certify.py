@@ -171,3 +171,16 @@ def test_a_ctrl_c_while_scip_runs_asks_it_to_stop():
     c = cert.certify(inst, 9, clock=clock)
     assert c.verdict == "undecided" and c.termination == Termination.INTERRUPTED
     assert "interrupted" in c.detail and c.seconds < 5
+
+
+def test_cli_exits_1_when_the_certificate_disagrees(capsys, tmp_path, monkeypatch):
+    better = uavmilp.solve(LINE3, "spares").schedule  # a verified schedule standing in for a refutation
+    refuted = Certificate(4, "scip", "state network", "disagrees", Termination.OPTIMAL, 3, 0.1, "found one", better)
+    monkeypatch.setattr(cert, "certify", lambda *a, **kw: refuted)
+    path = tmp_path / "line3.json"
+    uavmilp.write_instance(path, LINE3)
+    code = main(["solve", str(path), "--method", "milp", "--certify", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 1 and out["certified"] is False and out["status"] == "optimal"
+    assert out["certificate"]["schedule_uavs"] == better.fleet
+    assert out["certificate"]["schedule"]["format"] == "uavmilp-schedule/1"

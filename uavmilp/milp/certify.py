@@ -186,11 +186,12 @@ def _judge(
 ) -> Certificate:
     """A solution with at most k UAVs: 'disagrees' only when the verifier accepts it."""
     report = verify(instance, schedule)
+    name = {"scip": "SCIP", "highs": "HiGHS"}.get(engine, engine)
     if report.ok and schedule.fleet <= k:
-        detail = f"{engine} found a schedule with {schedule.fleet} UAVs that the verifier accepts: the bound is wrong"
+        detail = f"{name} found a schedule with {schedule.fleet} UAVs that the verifier accepts: the bound is wrong"
         return Certificate(k, engine, model, "disagrees", Termination.OPTIMAL, nodes, 0.0, detail, schedule)
     rules = ", ".join(sorted(report.by_rule())) or f"its fleet is {schedule.fleet}"
-    detail = f"{engine} found a solution of the {model} model that does not verify ({rules}): it decides nothing"
+    detail = f"{name} found a solution of the {model} model that does not verify ({rules}): it decides nothing"
     return Certificate(k, engine, model, "undecided", Termination.SOLVER_ERROR, nodes, 0.0, detail)
 
 
