@@ -42,6 +42,7 @@ def _methods_help() -> str:
 
 _METAVARS = {
     "time_limit_s": "S",
+    "certify_time_limit_s": "S",
     "gap": "G",
     "threads": "N",
     "resolution": "E",
@@ -275,13 +276,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 def console_main() -> None:
     """The ``uavmilp`` console script: :func:`main`, then exit.
 
-    A HiGHS run that had to be abandoned after Ctrl-C (uavmilp.milp.highs.run)
-    may still be winding down in its thread: the process then exits at once
+    A HiGHS or SCIP run that had to be abandoned after Ctrl-C (uavmilp.milp.highs.run,
+    uavmilp.milp.certify) may still be winding down in its thread: the process then exits at once
     instead of waiting for it (the answer is already printed)."""
     code = main()
+    from .milp.certify import running_scip_threads
     from .milp.highs import running_highs_threads
 
-    if running_highs_threads():
+    if running_highs_threads() or running_scip_threads():
         with contextlib.suppress(Exception):
             sys.stdout.flush()
             sys.stderr.flush()
@@ -368,7 +370,8 @@ def _solve(args: argparse.Namespace) -> int:
     print(json.dumps(result.to_dict()) if args.json else result.summary(), flush=True)
     if result.status == "interrupted":
         return 130
-    return 1 if result.status == "error" else 0
+    refuted = result.certificate is not None and result.certificate.verdict == "disagrees"
+    return 1 if result.status == "error" or refuted else 0
 
 
 def _verify(args: argparse.Namespace) -> int:
