@@ -1,6 +1,7 @@
 """The sortie formulation (column generation) on the paper's instances and against the network LP.
 
     python benchmarks/sortie.py [--time-limit 600] [--open-time-limit 300] [--sections 1,2,3]
+    python benchmarks/sortie.py --sections 3 --exact-scale [--family-time-limit 120] [--only line]
 
 1. ``instances/paper-4x4.json`` (Table II, discretised: 16 subareas, T = 193):
    the column generation's LP value (when pricing closes), its Lagrangian bound,
@@ -14,7 +15,10 @@
 3. Slotted families of ``benchmarks/exact_scale.py`` (line-6-T36, grid-3x3-T36,
    random-8-s1-T36): the sortie LP value against the aggregated network's LP
    value (``uavmilp.milp.highs.lp_bound`` on the exact network), both timed in
-   this process.
+   this process, both on one HiGHS thread. ``--exact-scale``: every slotted
+   family of ``benchmarks/exact_scale.py`` (its ``instances()``); an instance
+   whose network LP does not finish within ``--family-time-limit`` is skipped
+   and named.
 
 Every schedule is verified. Times are wall-clock seconds on the machine that ran them.
 """
@@ -22,6 +26,7 @@ Every schedule is verified. Times are wall-clock seconds on the machine that ran
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -96,20 +101,33 @@ def open_rows(time_limit_s: float, verbose: bool) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def families(time_limit_s: float) -> pd.DataFrame:
+def families(time_limit_s: float, exact_scale: bool = False, only: str | None = None) -> pd.DataFrame:
+    """Sortie LP against network LP; ``exact_scale``: every slotted family of benchmarks/exact_scale.py."""
     rows = []
-    for inst in (
-        generate("line", n=6, horizon=36),
-        generate("grid", rows=3, cols=3, horizon=36),
-        generate("random", n=8, seed=1, horizon=36),
-    ):
+    if exact_scale:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        from exact_scale import instances
+
+        cases = instances(only)
+    else:
+        cases = [
+            generate("line", n=6, horizon=36),
+            generate("grid", rows=3, cols=3, horizon=36),
+            generate("random", n=8, seed=1, horizon=36),
+        ]
+    for inst in cases:
         t0 = time.perf_counter()
         net = build_network(inst)
-        net_lp = lp_bound(matrix_from_network(net, 0, None), Clock(), silent())
+        # One HiGHS thread for both, so the ratio compares like with like.
+        net_lp = lp_bound(matrix_from_network(net, 0, None), Clock(time_limit_s), silent(), [("threads", 1)])
         net_s = time.perf_counter() - t0
+        if net_lp is None:
+            print(f"{inst.name}: the network LP did not finish in {time_limit_s:g} s: skipped", file=sys.stderr)
+            rows.append({"instance": inst.name, "arcs": net.arcs, "network s": round(net_s, 2), "skipped": True})
+            continue
         warm = best_heuristic(inst)
         t0 = time.perf_counter()
-        out = Sortie(mip_share=0.0, mip=False).solve(
+        out = Sortie(mip_share=0.0, mip=False, threads=1).solve(
             inst, fleet_bound=combinatorial_bound(inst) or 0, warm=warm, time_limit_s=time_limit_s, progress=silent()
         )
         cg_s = time.perf_counter() - t0  # the LP only: no restricted master MIP
@@ -142,6 +160,14 @@ def main() -> None:
     ap.add_argument("--family-time-limit", type=float, default=120.0, help="seconds for each family (default 120)")
     ap.add_argument("--sections", default="1,2,3", help="which tables (default 1,2,3)")
     ap.add_argument("--verbose", action="store_true", help="progress lines on stderr")
+    ap.add_argument(
+        "--exact-scale",
+        action="store_true",
+        help="section 3 over every slotted family of benchmarks/exact_scale.py (line 4..8, grid 3x3/4x4, "
+        "random 6..10 seeds 1..3, T = 36 and 48) instead of three; an instance whose network LP does not "
+        "finish within --family-time-limit is skipped",
+    )
+    ap.add_argument("--only", default=None, help="with --exact-scale: instances whose name starts with this")
     args = ap.parse_args()
     sections = {int(s) for s in args.sections.split(",")}
     pd.set_option("display.width", 250)
@@ -155,7 +181,16 @@ def main() -> None:
         print(open_rows(args.open_time_limit, args.verbose).to_string(index=False), "\n", flush=True)
     if 3 in sections:
         print("## 3. sortie LP against the network LP (exact_scale.py families)\n")
-        print(families(args.family_time_limit).to_string(index=False), flush=True)
+        table = families(args.family_time_limit, args.exact_scale, args.only)
+        print(table.to_string(index=False), flush=True)
+        if args.exact_scale:
+            both = table.dropna(subset=["|diff|"]) if "|diff|" in table else table.iloc[:0]
+            worst = float(both["|diff|"].max()) if len(both) else math.nan
+            print(
+                f"\n{len(both)} of {len(table)} instances compared; largest |diff| {worst:.2g}; "
+                f"median time ratio sortie/network {both['ratio'].median() if len(both) else math.nan:.2f}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":
