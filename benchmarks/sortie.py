@@ -127,7 +127,7 @@ def families(time_limit_s: float, exact_scale: bool = False, only: str | None = 
             continue
         warm = best_heuristic(inst)
         t0 = time.perf_counter()
-        out = Sortie(mip_share=0.0, mip=False, threads=1).solve(
+        out = Sortie(mip_share=0.0, mip=False, threads=1, stop_at_upper=False).solve(
             inst, fleet_bound=combinatorial_bound(inst) or 0, warm=warm, time_limit_s=time_limit_s, progress=silent()
         )
         cg_s = time.perf_counter() - t0  # the LP only: no restricted master MIP

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from uavmilp import SlottedInstance, instance_from_dict, solve, uniform_instance, verify
-from uavmilp.bounds import combinatorial_bound
+from uavmilp.bounds import combinatorial_bound, sortie_cover_cap, uav_cover_capacity
 from uavmilp.energy import tolerance
 from uavmilp.generate import generate
 from uavmilp.milp.aggregated import matrix_from_network
@@ -48,6 +48,8 @@ def _network_lp(inst: SlottedInstance) -> float:
 
 
 def _run(inst: SlottedInstance, **kw):
+    """The column generation to the end (the LP), even when a bound meets the warm start early."""
+    kw.setdefault("stop_at_upper", False)
     warm = solve(inst, "spares").schedule
     bound = combinatorial_bound(inst)
     assert bound is not None
@@ -69,7 +71,7 @@ def test_sortie_lp_equals_the_network_lp(inst):
 def test_without_a_warm_start_artificial_columns_make_it_feasible():
     inst = generate("line", n=3, horizon=12)
     bound = combinatorial_bound(inst)
-    out = Sortie().solve(inst, fleet_bound=bound, warm=None, time_limit_s=60, progress=silent())
+    out = Sortie(stop_at_upper=False).solve(inst, fleet_bound=bound, warm=None, time_limit_s=60, progress=silent())
     assert out.closed and out.lp_value == pytest.approx(_network_lp(inst), abs=1e-6)
     assert out.schedule is not None and verify(inst, out.schedule).ok
 
@@ -178,3 +180,79 @@ def test_a_time_limit_spent_before_the_first_pricing_is_an_outcome():
     warm = solve(inst, "spares").schedule
     out = Sortie().solve(inst, fleet_bound=1, warm=warm, time_limit_s=1e-6, progress=silent())
     assert not out.closed and out.lp_value is None and "time limit" in out.message
+
+
+def _one_subarea_max_covers(horizon: int, battery: float, cover: float, move: float, tc: int) -> int:
+    """Most covers one UAV flies over the horizon on one subarea, by a plain DP over its sorties
+    (depart in d, k covers in d+1..d+k, home in d+k+1, ready again in d+k+tc+2)."""
+    k_max = int((battery - 2 * move) // cover)
+    best = [0] * (horizon + 3)  # best[t]: most covers from slot t on, the UAV ready in t
+    for d in range(horizon, -1, -1):
+        best[d] = best[d + 1]
+        for k in range(1, k_max + 1):
+            if d + k > horizon - 1:  # covers lie in slots 1..T-1, home by slot T
+                break
+            best[d] = max(best[d], k + best[min(d + k + tc + 2, horizon + 2)])
+    return best[0]
+
+
+@pytest.mark.parametrize("horizon, battery, tc", [(8, 5, 1), (12, 6, 0), (15, 7, 2), (20, 4, 1)])
+def test_timeline_pricing_finds_the_most_covers_of_one_uav(horizon, battery, tc):
+    inst = uniform_instance(1, horizon, battery, 1.0, 1.0, tc, name="one")
+    pi = np.zeros((2, horizon + 1))
+    pi[1, 1:horizon] = 1.0
+    ch = Pricer(inst).chain(pi)
+    assert -ch.value == _one_subarea_max_covers(horizon, battery, 1.0, 1.0, tc)
+    assert sum(len(f.covers) for f in ch.flights) == -ch.value
+
+
+@pytest.mark.parametrize("inst", CASES, ids=lambda i: i.name)
+def test_timeline_chains_are_one_uav_and_their_bound_is_the_lp_at_the_optimal_duals(inst):
+    """The chain is a valid one-UAV timeline worth its value; the timeline bound at the uniform
+    duals is at least the capacity argument; at the closed master's duals it equals the LP."""
+    rng = np.random.default_rng(7)
+    pi = np.zeros((inst.subareas + 1, inst.horizon + 1))
+    pi[1:, 1 : inst.horizon] = rng.uniform(-0.2, 1.0, size=(inst.subareas, inst.horizon - 1))
+    ch = Pricer(inst).chain(pi)
+    assert ch.value == pytest.approx(-sum(pi[j, t] for f in ch.flights for j, t in f.covers), abs=1e-9)
+    for f in ch.flights:
+        assert flight_energy_left(inst, f) >= -tolerance(inst.battery)
+    assert all(a.busy_until(inst) < b.depart for a, b in zip(ch.flights, ch.flights[1:]))
+    assert decode(inst, list(ch.flights)).fleet <= 1
+    _, out = _run(inst)
+    lp = _network_lp(inst)
+    assert out.chain_bound is not None and out.chain_bound <= lp + 1e-6
+    assert out.chain_bound == pytest.approx(lp, abs=1e-6)
+    n, length = inst.subareas, inst.horizon - 1
+    cap = uav_cover_capacity(length, sortie_cover_cap(inst), inst.charge_slots + 2)
+    assert out.chain_bound >= n * length / cap - 1e-9
+
+
+def test_timeline_bound_is_19_on_the_paper_instance():
+    """The issue's target: a bound of 19 on paper-4x4 from the exact-energy relaxation (every
+    cover worth 1: 16 * 192 / 168 = 18.29), from one timeline pricing pass."""
+    from pathlib import Path
+
+    from uavmilp import read_instance
+    from uavmilp.discretize import as_slotted
+    from uavmilp.milp.highs import ceil_bound
+    from uavmilp.milp.sortie import chain_bound
+
+    inst = as_slotted(read_instance(Path(__file__).resolve().parents[2] / "instances" / "paper-4x4.json"))
+    pi = np.zeros((inst.subareas + 1, inst.horizon + 1))
+    pi[1:, 1 : inst.horizon] = 1.0
+    ch = Pricer(inst).chain(pi)
+    value = chain_bound(inst, pi, ch.value, 0.0, math.inf)
+    assert value == pytest.approx(16 * 192 / 168)
+    assert ceil_bound(value) == 19
+
+
+def test_a_bound_meeting_the_warm_start_ends_the_generation():
+    """tiny: the timeline bound at uniform duals is 10/3, so 4 = the warm start's fleet: no column
+    generation, no MIP, the warm start stands (the solve layer reports it as bound-met)."""
+    inst = CASES[0]
+    warm = solve(inst, "spares").schedule
+    out = Sortie().solve(inst, fleet_bound=combinatorial_bound(inst), warm=warm, time_limit_s=60, progress=silent())
+    assert out.bound == warm.fleet == 4
+    assert out.iterations == 0 and out.schedule is None and not out.closed
+    assert "meets the warm start" in out.message

@@ -22,6 +22,7 @@ Horizon mode only. Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass
@@ -36,8 +37,8 @@ from ...schedule import Schedule
 from ..highs import ceil_bound, set_start, solve_mip
 from .decode import decode
 from .flight import Flight, flight_energy_left, flights_of
-from .master import Master, lagrangian_bound, reduced_cost
-from .pricing import RC_TOL, OutOfTimeInPricing, Pricer, Pricing
+from .master import Master, chain_bound, lagrangian_bound, reduced_cost
+from .pricing import RC_TOL, Chain, OutOfTimeInPricing, Pricer, Pricing
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,13 @@ class SortieOutcome:
         What happened, one sentence.
     labels
         Labels kept by the last complete pricing run (a size measure).
+    mip_fleet
+        The restricted master MIP's objective, or None.
+    chain_bound
+        The best UAV-timeline Lagrangian bound (cover duals only, :func:`chain_bound`); it is
+        part of ``lagrangian_bound``, which is at least as large.
+    chain_s
+        Seconds in timeline pricing (included in ``pricing_s``).
     """
 
     schedule: Schedule | None
@@ -83,6 +91,8 @@ class SortieOutcome:
     interrupted: bool = False
     labels: int = 0
     mip_fleet: int | None = None
+    chain_bound: float | None = None
+    chain_s: float = 0.0
 
 
 class Sortie:
@@ -104,6 +114,8 @@ class Sortie:
         mip: bool = True,
         simplex_strategy: int = 4,
         threads: int | None = None,
+        chain_every: int = 1,
+        stop_at_upper: bool = True,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -115,6 +127,8 @@ class Sortie:
         self.mip = mip
         self.simplex_strategy = simplex_strategy
         self.threads = threads
+        self.chain_every = chain_every
+        self.stop_at_upper = stop_at_upper
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -174,9 +188,12 @@ class _Run:
         self.lp_value: float | None = None
         self.lagr: float | None = None
         self.closed = False
+        self.met = False
         self.iterations = 0
         self.pricing_s = self.master_s = self.mip_s = 0.0
         self.labels = 0
+        self.chain_lagr: float | None = None  # the best UAV-timeline Lagrangian bound (part of lagr)
+        self.chain_s = 0.0
         self.master: Master | None = None
         self.schedule: Schedule | None = None
         self.mip_fleet: int | None = None
@@ -191,7 +208,9 @@ class _Run:
             return self.outcome("the sortie formulation supports horizon mode only")
         try:
             self.generate()
-            if self.left() > 0 and self.form.mip:
+            if self.met:
+                pass  # the warm start is optimal
+            elif self.left() > 0 and self.form.mip:
                 self.integer()
             else:
                 self.message = self.message or "time limit"
@@ -217,6 +236,18 @@ class _Run:
             except OutOfTimeInPricing:
                 self.message = "time limit during pricing"
                 return
+        if form.chain_every:
+            # Every cover worth 1: the timeline bound is N (T-1) / (most covers of one UAV's timeline),
+            # at least the capacity argument of the combinatorial bound (docs/formulation.md).
+            pi1 = np.zeros((inst.subareas + 1, inst.horizon + 1))
+            pi1[1:, 1 : inst.horizon] = 1.0
+            try:
+                self.chain_at(pricer, pi1, None)
+            except OutOfTimeInPricing:
+                self.message = "time limit during pricing"
+                return
+        if self.bound_met():
+            return
         while True:
             if self.left(self.cg_deadline) <= 0:
                 self.message = "time limit during column generation"
@@ -264,6 +295,10 @@ class _Run:
                         self.message = "pricing closed, but the final simplex solve did not finish"
                         return
                     value = final[0]
+                if form.chain_every:
+                    # At the optimal duals the timeline bound equals the LP value (docs/formulation.md).
+                    with contextlib.suppress(OutOfTimeInPricing):
+                        self.chain_at(pricer, pi, None)
                 if master.artificial_in_use():
                     self.message = "pricing closed with artificial columns in use: the instance may be infeasible"
                 else:
@@ -274,6 +309,14 @@ class _Run:
                 return
             if form.farley_every and self.iterations % form.farley_every == 0:
                 self.farley(pricer, p_sep, w_sep, pr, pi, w)
+            if form.chain_every and self.iterations % form.chain_every == 0:
+                try:
+                    self.chain_at(pricer, pi, (pi, w))
+                except OutOfTimeInPricing:
+                    self.message = "time limit during pricing"
+                    return
+            if self.bound_met():
+                return
             progress.maybe(
                 f"sortie: iteration {self.iterations}: LP {value:.4f}, least reduced cost {pr.min_rc:.3g}, "
                 f"bound {self.lagr if self.lagr is not None else float('nan'):.4f} (centre {center_value:.4f}), "
@@ -303,6 +346,37 @@ class _Run:
             pi[1:, 1:horizon] += theta  # the least cover price at which no sortie prices out, if the best is exact
             value = max(value, self.dinkelbach(pricer, pi, w))
         return (pi, w), value
+
+    def bound_met(self) -> bool:
+        """The proven bound meets the warm start's fleet: that schedule is optimal, and neither more
+        columns nor the restricted master MIP can improve on it."""
+        bound = self.bound()
+        if not self.form.stop_at_upper or bound is None or not bound >= self.upper:
+            return False
+        self.met = True
+        self.message = f"the bound {bound} meets the warm start's fleet after {self.iterations} iterations"
+        self.progress.say(f"sortie: {self.message}")
+        return True
+
+    def chain_at(self, pricer: Pricer, pi: np.ndarray, duals: tuple[np.ndarray, np.ndarray] | None) -> Chain:
+        """The UAV-timeline Lagrangian bound at cover duals ``pi`` (recorded); the chain's sorties
+        that price out at the master's ``duals`` join the master."""
+        t = time.perf_counter()
+        try:
+            ch = pricer.chain(pi, self.cg_deadline)
+        finally:
+            spent = time.perf_counter() - t
+            self.chain_s += spent
+            self.pricing_s += spent
+        value = chain_bound(self.inst, pi, ch.value, float(self.fleet_bound), self.upper)
+        if math.isfinite(value):
+            if self.chain_lagr is None or value > self.chain_lagr:
+                self.chain_lagr = value
+            if self.lagr is None or value > self.lagr:
+                self.lagr = value
+        if duals is not None and self.master is not None:
+            self.master.add([f for f in ch.flights if reduced_cost(self.inst, f, duals[0], duals[1]) < -RC_TOL])
+        return ch
 
     def dinkelbach(self, pricer: Pricer, pi: np.ndarray, w: np.ndarray) -> float:
         t = time.perf_counter()
@@ -407,16 +481,20 @@ class _Run:
             interrupted=interrupted,
             labels=self.labels,
             mip_fleet=self.mip_fleet,
+            chain_bound=self.chain_lagr,
+            chain_s=round(self.chain_s, 4),
         )
 
 
 __all__ = [
+    "Chain",
     "Flight",
     "Master",
     "Pricer",
     "Pricing",
     "Sortie",
     "SortieOutcome",
+    "chain_bound",
     "decode",
     "flight_energy_left",
     "flights_of",

@@ -134,4 +134,25 @@ def lagrangian_bound(
     return float(np.sum(pi[1:, 1:horizon])) + n * (horizon - 1) * min(rho, 0.0) + slack * f_ref
 
 
-__all__ = ["Master", "lagrangian_bound", "reduced_cost"]
+def chain_bound(instance: SlottedInstance, pi: np.ndarray, chain_value: float, lower: float, upper: float) -> float:
+    """The UAV-timeline Lagrangian bound from cover duals alone (derivation: docs/formulation.md).
+
+    Relax only the cover rows with ``pi``; the station rows stay, and a solution
+    with fleet F is then F timelines of one UAV each (the decode argument), each
+    worth at least ``chain_value`` = min over timelines of −Σ π covered (≤ 0,
+    :meth:`Pricer.chain`). So F* ≥ Σ π + F* (1 + chain_value), hence both
+    F* ≥ Σ π / (−chain_value) (when chain_value < 0) and F* ≥ Σ π + F_ref (1 +
+    chain_value) with ``lower ≤ F_ref ≤ upper``; the larger is returned.
+    """
+    total = float(np.sum(pi[1:, 1 : instance.horizon]))
+    slack = 1.0 + chain_value
+    best = -math.inf
+    if chain_value < 0:
+        best = total / -chain_value
+    f_ref = lower if slack >= 0 else upper
+    if math.isfinite(f_ref):
+        best = max(best, total + slack * f_ref)
+    return best
+
+
+__all__ = ["Master", "chain_bound", "lagrangian_bound", "reduced_cost"]

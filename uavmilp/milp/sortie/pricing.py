@@ -34,6 +34,21 @@ class Pricing:
     seconds: float
 
 
+@dataclass(frozen=True)
+class Chain:
+    """The best timeline of one UAV over the horizon (:meth:`Pricer.chain`).
+
+    ``value`` is min over chains of sorties of −Σ π over their covers (≤ 0:
+    the empty chain); ``flights`` one chain attaining it; ``labels`` the labels
+    kept.
+    """
+
+    value: float
+    flights: tuple[Flight, ...]
+    labels: int
+    seconds: float
+
+
 class OutOfTimeInPricing(Exception):
     """The deadline passed while pricing (the run has no valid answer for this iteration)."""
 
@@ -73,6 +88,34 @@ class Pricer:
         self.step = step
         self.depart_b = self.full - self.move[0, 1:]
 
+    def chain(self, cover_dual: np.ndarray, deadline: float = math.inf) -> Chain:
+        """The best whole-horizon timeline of one UAV: min over chains of sorties of −Σ π covered.
+
+        A chain is a sequence of sorties, each departing once the previous one's
+        UAV is ready again (slot ``arrive + Tc + 1`` or later); the empty chain
+        costs 0. One labelling pass over time: a departure in slot t starts at
+        the best cost of a chain ready by slot t, and an arrival in slot a
+        offers its cost to the chains ready from slot a + Tc + 1. Dominance is
+        the same as in :meth:`run` (the start cost is part of the label's cost),
+        so the value is exact.
+        """
+        t0 = time.perf_counter()
+        ready = np.zeros(self.horizon + 2)  # ready[t]: best cost of a chain whose UAV can depart in slot t
+        came = [(-1, -1, -1)] * (self.horizon + 2)  # how ready[t] was reached: (arrival slot, label, from slot)
+        stores, labels = self._label(cover_dual, np.zeros(self.horizon + 1), deadline, ready, came)
+        flights: list[Flight] = []
+        t = self.horizon + 1
+        while t >= 0:
+            t_end, i, prev = came[t]
+            if t_end < 0:
+                t = prev  # idle from slot prev (or the empty chain when prev < 0)
+                continue
+            f = self._path(stores[0], stores[1], t_end, i)
+            flights.append(f)
+            t = f.depart
+        flights.reverse()
+        return Chain(float(ready[self.horizon + 1]), tuple(flights), labels, time.perf_counter() - t0)
+
     def run(
         self, cover_dual: np.ndarray, busy_w: np.ndarray, limit: int, deadline: float = math.inf, per_key: int = 1
     ) -> Pricing:
@@ -91,6 +134,41 @@ class Pricer:
             ``time.perf_counter()`` past which :class:`OutOfTimeInPricing` is raised.
         """
         t0 = time.perf_counter()
+        ends: list[list[np.ndarray]] = [[], [], [], []]
+        stores, labels = self._label(cover_dual, busy_w, deadline, None, None, ends)
+        store_loc, store_par = stores
+        end_t, end_i, end_rc, end_loc = ends
+        if not end_rc:
+            return Pricing(math.inf, (), (), labels, time.perf_counter() - t0)
+        et, ei, erc, el = (np.concatenate(x) for x in (end_t, end_i, end_rc, end_loc))
+        min_rc = float(erc.min()) if len(erc) else math.inf
+        neg = np.nonzero(erc < -RC_TOL)[0]
+        neg = neg[np.argsort(erc[neg], kind="stable")]
+        chosen: list[int] = []
+        seen: dict[tuple[int, int], int] = {}
+        for i in neg:
+            key = (int(et[i]), int(el[i]))
+            if seen.get(key, 0) >= per_key:
+                continue
+            seen[key] = seen.get(key, 0) + 1
+            chosen.append(int(i))
+            if len(chosen) >= limit:
+                break
+        flights = tuple(self._path(store_loc, store_par, int(et[i]), int(ei[i])) for i in chosen)
+        rcs = tuple(float(erc[i]) for i in chosen)
+        return Pricing(min_rc, flights, rcs, labels, time.perf_counter() - t0)
+
+    def _label(
+        self,
+        cover_dual: np.ndarray,
+        busy_w: np.ndarray,
+        deadline: float,
+        ready: np.ndarray | None,
+        came: list[tuple[int, int, int]] | None,
+        ends: list[list[np.ndarray]] | None = None,
+    ) -> tuple[tuple[list[np.ndarray], list[np.ndarray]], int]:
+        """The labelling pass over time. ``ready`` None: every departure starts at cost w_t and the
+        sorties ending in each slot go to ``ends``; else chain mode (:meth:`chain`, w = 0)."""
         n, horizon = self.n, self.horizon
         w = np.asarray(busy_w, dtype=float)
         csum = np.concatenate([[0.0], np.cumsum(w)])
@@ -106,26 +184,31 @@ class Pricer:
         store_b.append(b)
         store_loc.append(loc)
         store_par.append(loc)
-        end_t: list[np.ndarray] = []
-        end_i: list[np.ndarray] = []
-        end_rc: list[np.ndarray] = []
-        end_loc: list[np.ndarray] = []
         labels = 0
         for t in range(horizon + 1):
             if time.perf_counter() > deadline:
                 raise OutOfTimeInPricing
+            if ready is not None and came is not None and t > 0 and ready[t - 1] < ready[t]:
+                ready[t], came[t] = ready[t - 1], (-1, -1, t - 1)  # idle: ready in t - 1, so in t too
             if len(b):
                 ok = (b - self.move[loc, 0]) >= self.floor
                 idx = np.nonzero(ok)[0]
-                end_t.append(np.full(len(idx), t))
-                end_i.append(idx)
-                end_rc.append(c[idx] + w[t] + tail[t])
-                end_loc.append(loc[idx])
+                if ready is not None and came is not None:
+                    if len(idx):
+                        r = min(t + self.tc + 1, horizon + 1)  # the slot the UAV can depart again
+                        k = int(idx[np.argmin(c[idx])])
+                        if c[k] < ready[r]:
+                            ready[r], came[r] = c[k], (t, k, -1)
+                elif ends is not None:
+                    ends[0].append(np.full(len(idx), t))
+                    ends[1].append(idx)
+                    ends[2].append(c[idx] + w[t] + tail[t])
+                    ends[3].append(loc[idx])
             if t == horizon:
                 break
             # Candidates at the start of slot t + 1: departures, then every label's cover or move.
             cand_b = [self.depart_b]
-            cand_c = [np.full(n, w[t])]
+            cand_c = [np.full(n, w[t] if ready is None else ready[t])]
             cand_k = [dests]
             cand_p = [np.full(n, -1, dtype=np.int64)]
             if len(b):
@@ -165,25 +248,9 @@ class Pricer:
             store_b.append(b)
             store_loc.append(loc)
             store_par.append(par)
-        if not end_rc:
-            return Pricing(math.inf, (), (), labels, time.perf_counter() - t0)
-        et, ei, erc, el = (np.concatenate(x) for x in (end_t, end_i, end_rc, end_loc))
-        min_rc = float(erc.min()) if len(erc) else math.inf
-        neg = np.nonzero(erc < -RC_TOL)[0]
-        neg = neg[np.argsort(erc[neg], kind="stable")]
-        chosen: list[int] = []
-        seen: dict[tuple[int, int], int] = {}
-        for i in neg:
-            key = (int(et[i]), int(el[i]))
-            if seen.get(key, 0) >= per_key:
-                continue
-            seen[key] = seen.get(key, 0) + 1
-            chosen.append(int(i))
-            if len(chosen) >= limit:
-                break
-        flights = tuple(self._path(store_loc, store_par, int(et[i]), int(ei[i])) for i in chosen)
-        rcs = tuple(float(erc[i]) for i in chosen)
-        return Pricing(min_rc, flights, rcs, labels, time.perf_counter() - t0)
+        if ready is not None and came is not None and ready[horizon] < ready[horizon + 1]:
+            ready[horizon + 1], came[horizon + 1] = ready[horizon], (-1, -1, horizon)
+        return (store_loc, store_par), labels
 
     @staticmethod
     def _path(store_loc: list[np.ndarray], store_par: list[np.ndarray], t_end: int, i: int) -> Flight:
@@ -203,4 +270,4 @@ class Pricer:
         return Flight(t - 1, t_end, tuple(acts))
 
 
-__all__ = ["RC_TOL", "OutOfTimeInPricing", "Pricer", "Pricing"]
+__all__ = ["RC_TOL", "Chain", "OutOfTimeInPricing", "Pricer", "Pricing"]
