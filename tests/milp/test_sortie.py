@@ -256,3 +256,24 @@ def test_a_bound_meeting_the_warm_start_ends_the_generation():
     assert out.bound == warm.fleet == 4
     assert out.iterations == 0 and out.schedule is None and not out.closed
     assert "meets the warm start" in out.message
+
+
+@pytest.mark.parametrize("inst", CASES, ids=lambda i: i.name)
+def test_timeline_duals_are_dual_feasible_for_the_whole_lp(inst):
+    """From any cover duals, the timeline pricing's ready costs give (π, w) with Σ w = 1 and no sortie
+    of negative reduced cost (exact pricing over all sorties), worth the timeline bound Σ π / (−h)."""
+    from uavmilp.milp.sortie import chain_bound, chain_duals
+
+    rng = np.random.default_rng(11)
+    pi = np.zeros((inst.subareas + 1, inst.horizon + 1))
+    pi[1:, 1 : inst.horizon] = rng.uniform(-0.1, 1.0, size=(inst.subareas, inst.horizon - 1))
+    pricer = Pricer(inst)
+    ch = pricer.chain(pi)
+    got = chain_duals(pi, ch.ready)
+    assert got is not None
+    pi_n, w_n = got
+    assert (w_n >= 0).all() and w_n.sum() == pytest.approx(1.0)
+    assert pricer.run(pi_n, w_n, limit=5).min_rc >= -1e-9
+    value = float(pi_n[1:, 1 : inst.horizon].sum())
+    assert value == pytest.approx(chain_bound(inst, pi, ch.value, 0.0, math.inf))
+    assert value <= _network_lp(inst) + 1e-6

@@ -37,7 +37,7 @@ from ...schedule import Schedule
 from ..highs import ceil_bound, set_start, solve_mip
 from .decode import decode
 from .flight import Flight, flight_energy_left, flights_of
-from .master import Master, chain_bound, lagrangian_bound, reduced_cost
+from .master import Master, chain_bound, chain_duals, lagrangian_bound, reduced_cost
 from .pricing import RC_TOL, Chain, OutOfTimeInPricing, Pricer, Pricing
 
 
@@ -116,6 +116,7 @@ class Sortie:
         threads: int | None = None,
         chain_every: int = 1,
         stop_at_upper: bool = True,
+        chain_center: bool = True,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -129,6 +130,7 @@ class Sortie:
         self.threads = threads
         self.chain_every = chain_every
         self.stop_at_upper = stop_at_upper
+        self.chain_center = chain_center
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -242,10 +244,14 @@ class _Run:
             pi1 = np.zeros((inst.subareas + 1, inst.horizon + 1))
             pi1[1:, 1 : inst.horizon] = 1.0
             try:
-                self.chain_at(pricer, pi1, None)
+                ch, value = self.chain_at(pricer, pi1, None)
             except OutOfTimeInPricing:
                 self.message = "time limit during pricing"
                 return
+            feasible = chain_duals(pi1, ch.ready)
+            if form.chain_center and feasible is not None and value > center_value:
+                # A dual feasible point of the whole LP: the smoothing centre (in-out stabilisation).
+                center, center_value = feasible, value
         if self.bound_met():
             return
         while True:
@@ -311,10 +317,13 @@ class _Run:
                 self.farley(pricer, p_sep, w_sep, pr, pi, w)
             if form.chain_every and self.iterations % form.chain_every == 0:
                 try:
-                    self.chain_at(pricer, pi, (pi, w))
+                    ch, at_sep = self.chain_at(pricer, p_sep, (pi, w))
                 except OutOfTimeInPricing:
                     self.message = "time limit during pricing"
                     return
+                feasible = chain_duals(p_sep, ch.ready)
+                if form.chain_center and feasible is not None and at_sep > center_value:
+                    center, center_value = feasible, at_sep
             if self.bound_met():
                 return
             progress.maybe(
@@ -358,7 +367,9 @@ class _Run:
         self.progress.say(f"sortie: {self.message}")
         return True
 
-    def chain_at(self, pricer: Pricer, pi: np.ndarray, duals: tuple[np.ndarray, np.ndarray] | None) -> Chain:
+    def chain_at(
+        self, pricer: Pricer, pi: np.ndarray, duals: tuple[np.ndarray, np.ndarray] | None
+    ) -> tuple[Chain, float]:
         """The UAV-timeline Lagrangian bound at cover duals ``pi`` (recorded); the chain's sorties
         that price out at the master's ``duals`` join the master."""
         t = time.perf_counter()
@@ -376,7 +387,7 @@ class _Run:
                 self.lagr = value
         if duals is not None and self.master is not None:
             self.master.add([f for f in ch.flights if reduced_cost(self.inst, f, duals[0], duals[1]) < -RC_TOL])
-        return ch
+        return ch, value
 
     def dinkelbach(self, pricer: Pricer, pi: np.ndarray, w: np.ndarray) -> float:
         t = time.perf_counter()
@@ -495,6 +506,7 @@ __all__ = [
     "Sortie",
     "SortieOutcome",
     "chain_bound",
+    "chain_duals",
     "decode",
     "flight_energy_left",
     "flights_of",

@@ -155,4 +155,21 @@ def chain_bound(instance: SlottedInstance, pi: np.ndarray, chain_value: float, l
     return best
 
 
-__all__ = ["Master", "chain_bound", "lagrangian_bound", "reduced_cost"]
+def chain_duals(pi: np.ndarray, ready: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """A dual feasible point of the whole sortie LP from a timeline pricing run (docs/formulation.md).
+
+    With ``ready`` the chain costs of :class:`Chain` (h = ``ready[-1]`` < 0),
+    scale π by 1/(−h) and set w_t = (ready[t] − ready[t+1]) / (−h) ≥ 0: then
+    Σ w = 1 (the fleet column prices at 0) and every sortie's reduced cost
+    w(busy(s)) − π(s) = (ready[d] − ready[e+1] − π(s)) / (−h) ≥ 0, since
+    departing in d after the best chain ready by d and flying s makes a chain
+    ready from e + 1. Its value Σ π / (−h) is the timeline bound. None when h ≥ 0.
+    """
+    h = float(ready[-1])
+    if not h < 0:
+        return None
+    w = np.maximum(0.0, (ready[:-1] - ready[1:]) / -h)
+    return pi / -h, w
+
+
+__all__ = ["Master", "chain_bound", "chain_duals", "lagrangian_bound", "reduced_cost"]

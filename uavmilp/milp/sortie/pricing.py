@@ -40,13 +40,15 @@ class Chain:
 
     ``value`` is min over chains of sorties of −Σ π over their covers (≤ 0:
     the empty chain); ``flights`` one chain attaining it; ``labels`` the labels
-    kept.
+    kept; ``ready[t]`` (t = 0..T+1) the least cost of a chain whose UAV is
+    ready to depart in slot t (nonincreasing, ``ready[T+1] = value``).
     """
 
     value: float
     flights: tuple[Flight, ...]
     labels: int
     seconds: float
+    ready: np.ndarray
 
 
 class OutOfTimeInPricing(Exception):
@@ -114,7 +116,7 @@ class Pricer:
             flights.append(f)
             t = f.depart
         flights.reverse()
-        return Chain(float(ready[self.horizon + 1]), tuple(flights), labels, time.perf_counter() - t0)
+        return Chain(float(ready[self.horizon + 1]), tuple(flights), labels, time.perf_counter() - t0, ready)
 
     def run(
         self, cover_dual: np.ndarray, busy_w: np.ndarray, limit: int, deadline: float = math.inf, per_key: int = 1
