@@ -277,3 +277,40 @@ def test_timeline_duals_are_dual_feasible_for_the_whole_lp(inst):
     value = float(pi_n[1:, 1 : inst.horizon].sum())
     assert value == pytest.approx(chain_bound(inst, pi, ch.value, 0.0, math.inf))
     assert value <= _network_lp(inst) + 1e-6
+
+
+def _profile_bound(inst: SlottedInstance) -> float:
+    from uavmilp.milp.sortie import chain_bound, time_profile_duals
+
+    pi = time_profile_duals(inst)
+    assert pi is not None and (pi >= 0).all()
+    return chain_bound(inst, pi, Pricer(inst).chain(pi).value, 0.0, math.inf)
+
+
+@pytest.mark.parametrize("inst", CASES, ids=lambda i: i.name)
+def test_time_profile_bound_never_exceeds_the_lp(inst):
+    assert _profile_bound(inst) <= _network_lp(inst) + 1e-6
+
+
+@pytest.mark.parametrize("horizon, battery, tc", [(12, 5, 1), (15, 7, 2), (20, 4, 0), (30, 9, 3)])
+def test_time_profile_bound_is_the_lp_on_one_subarea(horizon, battery, tc):
+    """One subarea: the profile LP is the instance's own LP, and the timeline bound at its duals is it."""
+    inst = uniform_instance(1, horizon, battery, 1.0, 1.0, tc, name="one")
+    assert _profile_bound(inst) == pytest.approx(_network_lp(inst), abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    "kw, bound",
+    [({}, 19), ({"battery_wh": 990.0}, 19), ({"charge_min": 10.0}, 20)],
+    ids=["paper-4x4", "fig4-990Wh", "fig6-10min"],
+)
+def test_time_profile_bound_on_the_paper_rows(kw, bound):
+    """Table II and the two open rows of figs. 4 and 6: 18.37, 18.06 and 19.56, so 19, 19 and 20,
+    the fleets the heuristics reach there (those rows are closed)."""
+    from uavmilp import physical_from_dict
+    from uavmilp.discretize import as_slotted
+    from uavmilp.generate import table2
+    from uavmilp.milp.highs import ceil_bound
+
+    inst = as_slotted(physical_from_dict(table2(**kw)))
+    assert ceil_bound(_profile_bound(inst)) == bound

@@ -17,7 +17,8 @@ columns), decoded to a :class:`~uavmilp.schedule.Schedule` by assigning
 sorties to UAVs greedily by their station times. A restricted master gives
 schedules, never bounds.
 
-Horizon mode only. Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`.
+Horizon mode only. Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`,
+:mod:`.profile` (time-profile duals for the timeline bound).
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from .decode import decode
 from .flight import Flight, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, lagrangian_bound, reduced_cost
 from .pricing import RC_TOL, Chain, OutOfTimeInPricing, Pricer, Pricing
+from .profile import time_profile_duals
 
 
 @dataclass(frozen=True)
@@ -117,6 +119,7 @@ class Sortie:
         chain_every: int = 1,
         stop_at_upper: bool = True,
         chain_center: bool = True,
+        time_profile: bool = True,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -131,6 +134,7 @@ class Sortie:
         self.chain_every = chain_every
         self.stop_at_upper = stop_at_upper
         self.chain_center = chain_center
+        self.time_profile = time_profile
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -252,6 +256,21 @@ class _Run:
             if form.chain_center and feasible is not None and value > center_value:
                 # A dual feasible point of the whole LP: the smoothing centre (in-out stabilisation).
                 center, center_value = feasible, value
+            if form.time_profile and not (form.stop_at_upper and (self.bound() or 0) >= self.upper):
+                # Duals by slot from the one-dimensional profile LP (uavmilp.milp.sortie.profile).
+                left = self.left(self.cg_deadline)
+                t = time.perf_counter()
+                pi_t = time_profile_duals(inst, left if math.isfinite(left) else None)
+                self.pricing_s += time.perf_counter() - t
+                if pi_t is not None:
+                    try:
+                        ch, value = self.chain_at(pricer, pi_t, None)
+                    except OutOfTimeInPricing:
+                        self.message = "time limit during pricing"
+                        return
+                    feasible = chain_duals(pi_t, ch.ready)
+                    if form.chain_center and feasible is not None and value > center_value:
+                        center, center_value = feasible, value
         if self.bound_met():
             return
         while True:
@@ -512,4 +531,5 @@ __all__ = [
     "flights_of",
     "lagrangian_bound",
     "reduced_cost",
+    "time_profile_duals",
 ]
