@@ -11,7 +11,10 @@ tolerance ε = 1e-9·E, :mod:`uavmilp.energy`).
 
 What it proves: the LP value when pricing finds no negative reduced cost
 column, and at every iteration a Lagrangian (Farley-style) bound computed from
-the duals; both rounded up are lower bounds on the fleet. What it builds: an
+the duals, and the UAV-timeline bound (cover rows relaxed, station rows kept:
+one UAV's best chain of sorties, priced exactly; at uniform and at
+time-profile duals before the first iteration); all rounded up are lower
+bounds on the fleet. When one meets the warm start's fleet the run stops. What it builds: an
 integer solution of the restricted master (HiGHS MIP over the generated
 columns), decoded to a :class:`~uavmilp.schedule.Schedule` by assigning
 sorties to UAVs greedily by their station times. A restricted master gives
@@ -98,7 +101,32 @@ class SortieOutcome:
 
 
 class Sortie:
-    """Column generation over sorties (exact energies, no energy grid)."""
+    """Column generation over sorties (exact energies, no energy grid).
+
+    Parameters
+    ----------
+    columns_per_iteration, per_key
+        At most this many priced-out sorties per pricing run, at most ``per_key`` per
+        (arrival slot, last subarea).
+    farley_every
+        A Dinkelbach step for the busy-price bound every this many iterations (0: never).
+    mip_share, mip
+        The share of the time limit kept for the restricted master MIP; whether to run it.
+    smoothing, uniform_center
+        Wentges' α; whether to start the centre at the capacity argument's duals.
+    central, simplex_strategy, threads
+        The master LP: HiGHS's IPM without crossover, the simplex strategy, HiGHS threads.
+    chain_every
+        The UAV-timeline bound every this many iterations (and before the first one at
+        uniform duals); 0 turns the timeline bound off.
+    stop_at_upper
+        End the run when the proven bound meets the warm start's fleet (it is optimal).
+    chain_center
+        Take the timeline duals as the smoothing centre when their bound is the best.
+    time_profile
+        Before the first iteration, the timeline bound at the time-profile duals too
+        (:func:`time_profile_duals`).
+    """
 
     name = "sortie"
     summary = "column generation over sorties: exact-energy LP bound, restricted-master MIP schedules (horizon mode)"
@@ -263,14 +291,13 @@ class _Run:
                 pi_t = time_profile_duals(inst, left if math.isfinite(left) else None)
                 self.pricing_s += time.perf_counter() - t
                 if pi_t is not None:
+                    # For the bound only: as the smoothing centre these duals doubled the column
+                    # generation's time to the LP on the exact-scale families (docs/formulation.md).
                     try:
-                        ch, value = self.chain_at(pricer, pi_t, None)
+                        self.chain_at(pricer, pi_t, None)
                     except OutOfTimeInPricing:
                         self.message = "time limit during pricing"
                         return
-                    feasible = chain_duals(pi_t, ch.ready)
-                    if form.chain_center and feasible is not None and value > center_value:
-                        center, center_value = feasible, value
         if self.bound_met():
             return
         while True:
