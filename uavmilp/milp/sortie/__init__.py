@@ -11,17 +11,22 @@ tolerance ε = 1e-9·E, :mod:`uavmilp.energy`).
 
 What it proves: the LP value when pricing finds no negative reduced cost
 column, and at every iteration a Lagrangian (Farley-style) bound computed from
-the duals; both rounded up are lower bounds on the fleet. What it builds: an
+the duals, and the UAV-timeline bound (cover rows relaxed, station rows kept:
+one UAV's best chain of sorties, priced exactly; at uniform and at
+time-profile duals before the first iteration); all rounded up are lower
+bounds on the fleet. When one meets the warm start's fleet the run stops. What it builds: an
 integer solution of the restricted master (HiGHS MIP over the generated
 columns), decoded to a :class:`~uavmilp.schedule.Schedule` by assigning
 sorties to UAVs greedily by their station times. A restricted master gives
 schedules, never bounds.
 
-Horizon mode only. Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`.
+Horizon mode only. Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`,
+:mod:`.profile` (time-profile duals for the timeline bound).
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass
@@ -36,8 +41,9 @@ from ...schedule import Schedule
 from ..highs import ceil_bound, set_start, solve_mip
 from .decode import decode
 from .flight import Flight, flight_energy_left, flights_of
-from .master import Master, lagrangian_bound, reduced_cost
-from .pricing import RC_TOL, OutOfTimeInPricing, Pricer, Pricing
+from .master import Master, chain_bound, chain_duals, lagrangian_bound, reduced_cost
+from .pricing import RC_TOL, Chain, OutOfTimeInPricing, Pricer, Pricing
+from .profile import time_profile_duals
 
 
 @dataclass(frozen=True)
@@ -67,6 +73,13 @@ class SortieOutcome:
         What happened, one sentence.
     labels
         Labels kept by the last complete pricing run (a size measure).
+    mip_fleet
+        The restricted master MIP's objective, or None.
+    chain_bound
+        The best UAV-timeline Lagrangian bound (cover duals only, :func:`chain_bound`); it is
+        part of ``lagrangian_bound``, which is at least as large.
+    chain_s
+        Seconds in timeline pricing (included in ``pricing_s``).
     """
 
     schedule: Schedule | None
@@ -83,10 +96,37 @@ class SortieOutcome:
     interrupted: bool = False
     labels: int = 0
     mip_fleet: int | None = None
+    chain_bound: float | None = None
+    chain_s: float = 0.0
 
 
 class Sortie:
-    """Column generation over sorties (exact energies, no energy grid)."""
+    """Column generation over sorties (exact energies, no energy grid).
+
+    Parameters
+    ----------
+    columns_per_iteration, per_key
+        At most this many priced-out sorties per pricing run, at most ``per_key`` per
+        (arrival slot, last subarea).
+    farley_every
+        A Dinkelbach step for the busy-price bound every this many iterations (0: never).
+    mip_share, mip
+        The share of the time limit kept for the restricted master MIP; whether to run it.
+    smoothing, uniform_center
+        Wentges' α; whether to start the centre at the capacity argument's duals.
+    central, simplex_strategy, threads
+        The master LP: HiGHS's IPM without crossover, the simplex strategy, HiGHS threads.
+    chain_every
+        The UAV-timeline bound every this many iterations (and before the first one at
+        uniform duals); 0 turns the timeline bound off.
+    stop_at_upper
+        End the run when the proven bound meets the warm start's fleet (it is optimal).
+    chain_center
+        Take the timeline duals as the smoothing centre when their bound is the best.
+    time_profile
+        Before the first iteration, the timeline bound at the time-profile duals too
+        (:func:`time_profile_duals`).
+    """
 
     name = "sortie"
     summary = "column generation over sorties: exact-energy LP bound, restricted-master MIP schedules (horizon mode)"
@@ -104,6 +144,10 @@ class Sortie:
         mip: bool = True,
         simplex_strategy: int = 4,
         threads: int | None = None,
+        chain_every: int = 1,
+        stop_at_upper: bool = True,
+        chain_center: bool = True,
+        time_profile: bool = True,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -115,6 +159,10 @@ class Sortie:
         self.mip = mip
         self.simplex_strategy = simplex_strategy
         self.threads = threads
+        self.chain_every = chain_every
+        self.stop_at_upper = stop_at_upper
+        self.chain_center = chain_center
+        self.time_profile = time_profile
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -174,9 +222,12 @@ class _Run:
         self.lp_value: float | None = None
         self.lagr: float | None = None
         self.closed = False
+        self.met = False
         self.iterations = 0
         self.pricing_s = self.master_s = self.mip_s = 0.0
         self.labels = 0
+        self.chain_lagr: float | None = None  # the best UAV-timeline Lagrangian bound (part of lagr)
+        self.chain_s = 0.0
         self.master: Master | None = None
         self.schedule: Schedule | None = None
         self.mip_fleet: int | None = None
@@ -191,7 +242,9 @@ class _Run:
             return self.outcome("the sortie formulation supports horizon mode only")
         try:
             self.generate()
-            if self.left() > 0 and self.form.mip:
+            if self.met:
+                pass  # the warm start is optimal
+            elif self.left() > 0 and self.form.mip:
                 self.integer()
             else:
                 self.message = self.message or "time limit"
@@ -217,6 +270,36 @@ class _Run:
             except OutOfTimeInPricing:
                 self.message = "time limit during pricing"
                 return
+        if form.chain_every:
+            # Every cover worth 1: the timeline bound is N (T-1) / (most covers of one UAV's timeline),
+            # at least the capacity argument of the combinatorial bound (docs/formulation.md).
+            pi1 = np.zeros((inst.subareas + 1, inst.horizon + 1))
+            pi1[1:, 1 : inst.horizon] = 1.0
+            try:
+                ch, value = self.chain_at(pricer, pi1, None)
+            except OutOfTimeInPricing:
+                self.message = "time limit during pricing"
+                return
+            feasible = chain_duals(pi1, ch.ready)
+            if form.chain_center and feasible is not None and value > center_value:
+                # A dual feasible point of the whole LP: the smoothing centre (in-out stabilisation).
+                center, center_value = feasible, value
+            if form.time_profile and not (form.stop_at_upper and (self.bound() or 0) >= self.upper):
+                # Duals by slot from the one-dimensional profile LP (uavmilp.milp.sortie.profile).
+                left = self.left(self.cg_deadline)
+                t = time.perf_counter()
+                pi_t = time_profile_duals(inst, left if math.isfinite(left) else None)
+                self.pricing_s += time.perf_counter() - t
+                if pi_t is not None:
+                    # For the bound only: as the smoothing centre these duals doubled the column
+                    # generation's time to the LP on the exact-scale families (docs/formulation.md).
+                    try:
+                        self.chain_at(pricer, pi_t, None)
+                    except OutOfTimeInPricing:
+                        self.message = "time limit during pricing"
+                        return
+        if self.bound_met():
+            return
         while True:
             if self.left(self.cg_deadline) <= 0:
                 self.message = "time limit during column generation"
@@ -264,6 +347,10 @@ class _Run:
                         self.message = "pricing closed, but the final simplex solve did not finish"
                         return
                     value = final[0]
+                if form.chain_every:
+                    # At the optimal duals the timeline bound equals the LP value (docs/formulation.md).
+                    with contextlib.suppress(OutOfTimeInPricing):
+                        self.chain_at(pricer, pi, None)
                 if master.artificial_in_use():
                     self.message = "pricing closed with artificial columns in use: the instance may be infeasible"
                 else:
@@ -274,6 +361,17 @@ class _Run:
                 return
             if form.farley_every and self.iterations % form.farley_every == 0:
                 self.farley(pricer, p_sep, w_sep, pr, pi, w)
+            if form.chain_every and self.iterations % form.chain_every == 0:
+                try:
+                    ch, at_sep = self.chain_at(pricer, p_sep, (pi, w))
+                except OutOfTimeInPricing:
+                    self.message = "time limit during pricing"
+                    return
+                feasible = chain_duals(p_sep, ch.ready)
+                if form.chain_center and feasible is not None and at_sep > center_value:
+                    center, center_value = feasible, at_sep
+            if self.bound_met():
+                return
             progress.maybe(
                 f"sortie: iteration {self.iterations}: LP {value:.4f}, least reduced cost {pr.min_rc:.3g}, "
                 f"bound {self.lagr if self.lagr is not None else float('nan'):.4f} (centre {center_value:.4f}), "
@@ -303,6 +401,39 @@ class _Run:
             pi[1:, 1:horizon] += theta  # the least cover price at which no sortie prices out, if the best is exact
             value = max(value, self.dinkelbach(pricer, pi, w))
         return (pi, w), value
+
+    def bound_met(self) -> bool:
+        """The proven bound meets the warm start's fleet: that schedule is optimal, and neither more
+        columns nor the restricted master MIP can improve on it."""
+        bound = self.bound()
+        if not self.form.stop_at_upper or bound is None or not bound >= self.upper:
+            return False
+        self.met = True
+        self.message = f"the bound {bound} meets the warm start's fleet after {self.iterations} iterations"
+        self.progress.say(f"sortie: {self.message}")
+        return True
+
+    def chain_at(
+        self, pricer: Pricer, pi: np.ndarray, duals: tuple[np.ndarray, np.ndarray] | None
+    ) -> tuple[Chain, float]:
+        """The UAV-timeline Lagrangian bound at cover duals ``pi`` (recorded); the chain's sorties
+        that price out at the master's ``duals`` join the master."""
+        t = time.perf_counter()
+        try:
+            ch = pricer.chain(pi, self.cg_deadline)
+        finally:
+            spent = time.perf_counter() - t
+            self.chain_s += spent
+            self.pricing_s += spent
+        value = chain_bound(self.inst, pi, ch.value, float(self.fleet_bound), self.upper)
+        if math.isfinite(value):
+            if self.chain_lagr is None or value > self.chain_lagr:
+                self.chain_lagr = value
+            if self.lagr is None or value > self.lagr:
+                self.lagr = value
+        if duals is not None and self.master is not None:
+            self.master.add([f for f in ch.flights if reduced_cost(self.inst, f, duals[0], duals[1]) < -RC_TOL])
+        return ch, value
 
     def dinkelbach(self, pricer: Pricer, pi: np.ndarray, w: np.ndarray) -> float:
         t = time.perf_counter()
@@ -407,19 +538,25 @@ class _Run:
             interrupted=interrupted,
             labels=self.labels,
             mip_fleet=self.mip_fleet,
+            chain_bound=self.chain_lagr,
+            chain_s=round(self.chain_s, 4),
         )
 
 
 __all__ = [
+    "Chain",
     "Flight",
     "Master",
     "Pricer",
     "Pricing",
     "Sortie",
     "SortieOutcome",
+    "chain_bound",
+    "chain_duals",
     "decode",
     "flight_energy_left",
     "flights_of",
     "lagrangian_bound",
     "reduced_cost",
+    "time_profile_duals",
 ]

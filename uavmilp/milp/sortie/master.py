@@ -134,4 +134,42 @@ def lagrangian_bound(
     return float(np.sum(pi[1:, 1:horizon])) + n * (horizon - 1) * min(rho, 0.0) + slack * f_ref
 
 
-__all__ = ["Master", "lagrangian_bound", "reduced_cost"]
+def chain_bound(instance: SlottedInstance, pi: np.ndarray, chain_value: float, lower: float, upper: float) -> float:
+    """The UAV-timeline Lagrangian bound from cover duals alone (derivation: docs/formulation.md).
+
+    Relax only the cover rows with ``pi``; the station rows stay, and a solution
+    with fleet F is then F timelines of one UAV each (the decode argument), each
+    worth at least ``chain_value`` = min over timelines of −Σ π covered (≤ 0,
+    :meth:`Pricer.chain`). So F* ≥ Σ π + F* (1 + chain_value), hence both
+    F* ≥ Σ π / (−chain_value) (when chain_value < 0) and F* ≥ Σ π + F_ref (1 +
+    chain_value) with ``lower ≤ F_ref ≤ upper``; the larger is returned.
+    """
+    total = float(np.sum(pi[1:, 1 : instance.horizon]))
+    slack = 1.0 + chain_value
+    best = -math.inf
+    if chain_value < 0:
+        best = total / -chain_value
+    f_ref = lower if slack >= 0 else upper
+    if math.isfinite(f_ref):
+        best = max(best, total + slack * f_ref)
+    return best
+
+
+def chain_duals(pi: np.ndarray, ready: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """A dual feasible point of the whole sortie LP from a timeline pricing run (docs/formulation.md).
+
+    With ``ready`` the chain costs of :class:`Chain` (h = ``ready[-1]`` < 0),
+    scale π by 1/(−h) and set w_t = (ready[t] − ready[t+1]) / (−h) ≥ 0: then
+    Σ w = 1 (the fleet column prices at 0) and every sortie's reduced cost
+    w(busy(s)) − π(s) = (ready[d] − ready[e+1] − π(s)) / (−h) ≥ 0, since
+    departing in d after the best chain ready by d and flying s makes a chain
+    ready from e + 1. Its value Σ π / (−h) is the timeline bound. None when h ≥ 0.
+    """
+    h = float(ready[-1])
+    if not h < 0:
+        return None
+    w = np.maximum(0.0, (ready[:-1] - ready[1:]) / -h)
+    return pi / -h, w
+
+
+__all__ = ["Master", "chain_bound", "chain_duals", "lagrangian_bound", "reduced_cost"]
