@@ -260,7 +260,7 @@ class _Run:
         else:
             master.add_artificial(float(inst.subareas * (inst.horizon - 1) + 1))
         pricer = Pricer(inst)
-        progress.say(f"sortie: master with {master.rows} rows, {len(master.flights)} seed sorties")
+        progress.say(f"master with {master.rows} rows, {len(master.flights)} seed sorties")
         alpha = form.smoothing
         center: tuple[np.ndarray, np.ndarray] | None = None  # the duals of the best Lagrangian bound so far
         center_value = -math.inf
@@ -357,7 +357,7 @@ class _Run:
                     self.closed = True
                     self.lp_value = value
                     self.message = "pricing closed: the LP is optimal over all sorties"
-                progress.say(f"sortie: LP {value:.6f} closed after {self.iterations} iterations")
+                progress.say(f"LP {value:.6f} closed after {self.iterations} iterations")
                 return
             if form.farley_every and self.iterations % form.farley_every == 0:
                 self.farley(pricer, p_sep, w_sep, pr, pi, w)
@@ -373,7 +373,7 @@ class _Run:
             if self.bound_met():
                 return
             progress.maybe(
-                f"sortie: iteration {self.iterations}: LP {value:.4f}, least reduced cost {pr.min_rc:.3g}, "
+                f"iteration {self.iterations}: LP {value:.4f}, least reduced cost {pr.min_rc:.3g}, "
                 f"bound {self.lagr if self.lagr is not None else float('nan'):.4f} (centre {center_value:.4f}), "
                 f"{len(master.flights)} columns, "
                 f"{pr.labels} labels",
@@ -410,7 +410,7 @@ class _Run:
             return False
         self.met = True
         self.message = f"the bound {bound} meets the warm start's fleet after {self.iterations} iterations"
-        self.progress.say(f"sortie: {self.message}")
+        self.progress.say(f"{self.message}")
         return True
 
     def chain_at(
