@@ -28,9 +28,9 @@ import math
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import scipy.sparse as sp
@@ -222,7 +222,11 @@ def run(h: Any, clock: Clock, watch: _Watch | None = None) -> bool:
 
 
 def race(
-    hs: list[Any], clock: Clock, watches: list[_Watch], decisive: Callable[[Any], bool] | None = None
+    hs: list[Any],
+    clock: Clock,
+    watches: list[_Watch],
+    decisive: Callable[[Any], bool] | None = None,
+    others: Sequence[Racer] = (),
 ) -> list[bool]:
     """Run every Highs instance of ``hs`` at once, each in a thread of its own.
 
@@ -232,26 +236,32 @@ def race(
     stop them all, as in :func:`run`. Returns, per instance, whether its run
     ended (False: abandoned ``GRACE_S`` after it was asked to stop, and
     marked so in its watch; its thread ends at HiGHS's next check, and the
-    instance must not be used again).
+    instance must not be used again). ``others`` are racers of other engines
+    (:class:`Racer`, e.g. :class:`uavmilp.milp.scip.ScipRacer`) on the same
+    question: they settle it by their own ``settled()``.
     """
     decisive = decisive or (lambda h: True)
     any_done = threading.Event()
     racers = [_Racer(h, any_done) for h in hs]
+    for other in others:
+        other.start(any_done)
+    everyone: list[Any] = [*racers, *others]
     asked = math.inf
     # Wait on an event, not on Thread.join: a KeyboardInterrupt inside join(timeout) can mark a
     # running thread as finished (CPython's bpo-45274 handling), and HiGHS would be read mid-run.
-    while not all(r.done.is_set() for r in racers):
+    while not all(r.done.is_set() for r in everyone):
         try:
             any_done.wait(0.1)
         except KeyboardInterrupt:
             clock.interrupt()
         any_done.clear()
-        settled = any(r.done.is_set() and decisive(r.h) for r in racers)
+        settled = any(r.done.is_set() and decisive(r.h) for r in racers) or any(o.settled() for o in others)
         timed_out = clock.interrupted or (clock.left() <= 0 and clock.overrun() > OVERRUN_S)
         if math.isinf(asked) and (settled or timed_out):
-            for r in racers:
-                r.stop.set()
             asked = time.perf_counter()
+        if math.isfinite(asked):
+            for r in everyone:
+                r.ask_stop()  # again on every turn: a request before a run began may be lost
         if time.perf_counter() - asked > GRACE_S:
             break
     ended = []
@@ -262,6 +272,20 @@ def race(
             w.abandoned = True  # the callbacks stay subscribed: they keep asking HiGHS to stop
         ended.append(r.done.is_set())
     return ended
+
+
+class Racer(Protocol):
+    """A run of another engine in a race: started with the race's event, set when it ends."""
+
+    done: threading.Event
+
+    def start(self, any_done: threading.Event) -> None: ...
+
+    def ask_stop(self) -> None: ...
+
+    def settled(self) -> bool: ...
+
+    def result(self) -> MipRun: ...
 
 
 class _Racer:
@@ -278,6 +302,9 @@ class _Racer:
     def _check(self, e: Any) -> None:
         if self.stop.is_set():
             e.interrupt()
+
+    def ask_stop(self) -> None:
+        self.stop.set()
 
     def _main(self) -> None:
         try:
@@ -361,12 +388,15 @@ def solve_mip(
     progress: Progress,
     objective: str = "fleet",
     options: Iterable[Option] = (),
+    others: Sequence[Racer] = (),
 ) -> MipRun:
     """Run the search in ``h`` within ``clock``, with incumbent / bound progress lines.
 
     ``h`` may be a list of Highs instances holding the same model (a
     portfolio, differing in seeds or starts): they run at once, the first to
     settle the question wins and the others are stopped (:func:`race`).
+    ``others`` race beside them on the same question (another engine); their
+    answers count as HiGHS's do, after the HiGHS runs in ``racer`` numbering.
     ``objective`` names what the lines report (the fleet, or the moves of a
     fixed-fleet step, which is at least 0).
     """
@@ -409,7 +439,7 @@ def solve_mip(
         one.cbMipInterrupt.subscribe(report)
     settled = {getattr(hs_.HighsModelStatus, name) for name in _SETTLED}
     t0 = time.perf_counter()
-    ended = race(racers, clock, watches, decisive=lambda one: one.getModelStatus() in settled)
+    ended = race(racers, clock, watches, decisive=lambda one: one.getModelStatus() in settled, others=others)
     seconds = time.perf_counter() - t0
     for one, report, done in zip(racers, reports, ended):
         if done:
@@ -419,6 +449,7 @@ def solve_mip(
         _mip_run(one, seconds) if done else _abandoned(w, clock, seconds)
         for one, w, done in zip(racers, watches, ended)
     ]
+    runs += [other.result() for other in others]
     return _winner(runs, settled={termination_of(s) for s in settled} | {Termination.GAP_LIMIT})
 
 

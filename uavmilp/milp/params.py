@@ -54,6 +54,11 @@ class MilpParams:
         ``min-fleet`` search give HiGHS that many threads. None: every core
         of the machine. 1: one HiGHS run at a time, which makes a run
         repeatable.
+    scip
+        Race SCIP (pyscipopt, the ``certify`` extra) in the portfolio: with
+        two cores or more, one of them runs SCIP on each fixed-fleet question
+        of the descent instead of a second HiGHS (docs/bounds.md). Where
+        pyscipopt is not installed this changes nothing.
     formulation
         A name in ``uavmilp.milp.FORMULATIONS``: ``aggregated`` (the
         symmetry-free flow, default) or ``paper`` (the paper's x/y/z model).
@@ -153,6 +158,15 @@ class MilpParams:
     symmetry: bool = field(
         default=True, metadata=_opt("--no-symmetry", "paper model without symmetry breakers", negate=True)
     )
+    scip: bool = field(
+        default=True,
+        metadata=_opt(
+            "--no-scip",
+            "do not race SCIP in the search's portfolio (by default one core runs SCIP on each fixed-fleet "
+            "question, where pyscipopt is installed and the run has two cores or more)",
+            negate=True,
+        ),
+    )
     force: bool = field(
         default=False,
         metadata=_opt("--force-solve", "solve the MILP even when a heuristic already meets the proven bound"),
@@ -225,7 +239,7 @@ class MilpParams:
             raise InputError("search", self.search, 'must be "descent" or "min-fleet"')
         if self.export is not None and not str(self.export).lower().endswith((".lp", ".mps")):
             raise InputError("export", self.export, "must end in .lp or .mps")
-        for name in ("auto_resolution", "warm_start", "symmetry", "force", "verbose", "certify"):
+        for name in ("auto_resolution", "warm_start", "symmetry", "scip", "force", "verbose", "certify"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "must be true or false")
 

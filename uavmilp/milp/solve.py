@@ -501,6 +501,18 @@ MAX_RACERS = 8  # beyond a few seeds a portfolio gains little and every racer ho
 RACER_BYTES_PER_NONZERO = 400  # a HiGHS copy of the model with its search state (a policy, generous)
 
 
+def _scip_installed() -> bool:
+    from .certify import scip_available
+
+    return scip_available()
+
+
+def _scip_version() -> str:
+    from .certify import _pyscipopt
+
+    return f"SCIP {_pyscipopt().Model().version()}"
+
+
 def _portfolio_size(run: _Run, model: BuiltModel) -> int:
     """One racer per core the run may use, as many as fit the memory limit (docs/bounds.md)."""
     m = model.matrix
@@ -518,7 +530,9 @@ class _Descent:
         n = _portfolio_size(run, model)
         if n > 1:
             set_options(h, [("threads", 1)])  # one core per racer: the portfolio is the parallelism
-        self.hs = [h, *(self._copy(i) for i in range(1, n))]
+        # One core runs SCIP on the fixed-fleet questions where it is installed: engines differ more than seeds.
+        self.scip = n > 1 and run.params.scip and _scip_installed()
+        self.hs = [h, *(self._copy(i) for i in range(1, n - (1 if self.scip else 0)))]
         self.bound, self.source = bound, source
         warm = run.warm
         # A verified fleet needs no second look, unless forced (then the model's own schedule is wanted).
@@ -549,10 +563,30 @@ class _Descent:
             self.steps.append(ProofStep(k, outcome, self.engine, name))
             return
         seconds = round(mip.seconds, 3)
-        self.steps.append(ProofStep(k, outcome, self.engine, name, mip.nodes, seconds, mip.racer, mip.racers))
+        engine = self.engine if mip.racer < len(self.hs) else _scip_version()
+        self.steps.append(ProofStep(k, outcome, engine, name, mip.nodes, seconds, mip.racer, mip.racers))
 
-    def _mip(self, clock: Clock, gap: float | None, objective: str, options: list[Option]) -> MipRun:
-        mip = solve_mip(self.hs, clock, gap, self.run.progress, objective, options=options)
+    def _scip_racer(self, k: int, clock: Clock) -> Any:
+        """SCIP on "at most k UAVs": the matrix with the bounds and the objective that ``at`` gives HiGHS."""
+        from .scip import ScipRacer
+
+        m = self.model.matrix
+        assert m.fleet_cut_row is not None and self.model.search_cost is not None
+        lower, upper = m.row_lower.copy(), m.row_upper.copy()
+        lower[m.fleet_cut_row], upper[m.fleet_cut_row] = float(self.low), float(k)
+        cols = self.model.capped_columns
+        col_upper = m.col_upper.copy()
+        if cols is not None and len(cols):
+            col_upper[cols] = np.minimum(col_upper[cols], float(k))
+        question = dataclasses.replace(
+            m, cost=self.model.search_cost, row_lower=lower, row_upper=upper, col_upper=col_upper
+        )
+        return ScipRacer(question, self.run.params.memory_limit_gb, clock)
+
+    def _mip(
+        self, clock: Clock, gap: float | None, objective: str, options: list[Option], others: list[Any] | None = None
+    ) -> MipRun:
+        mip = solve_mip(self.hs, clock, gap, self.run.progress, objective, options=options, others=others or ())
         if mip.abandoned and not clock.interrupted:  # a run that would not stop ends on its own; never reuse it
             self.hs = [self._copy(i) if i in mip.abandoned else h for i, h in enumerate(self.hs)]
         return mip
@@ -595,8 +629,9 @@ class _Descent:
         for h in self.hs:
             h.changeColsCost(len(cost), np.arange(len(cost), dtype=np.int32), cost)
             _fix_fleet(h, self.model, self.low, k)
+        others = [self._scip_racer(k, clock)] if self.scip else []
         with self.run.progress.phase(f"at most {k} UAVs", f"is there a schedule with at most {k} UAVs?"):
-            self.last = mip = self._mip(clock, None, "moves", [("mip_max_improving_sols", 1)])
+            self.last = mip = self._mip(clock, None, "moves", [("mip_max_improving_sols", 1)], others)
         schedule = None if mip.x is None else _decode(self.run, self.model, mip.x, self.notes)
         self._log(k, "found" if schedule is not None else str(mip.termination), mip)
         if schedule is not None:
