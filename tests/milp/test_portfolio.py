@@ -3,6 +3,7 @@ their seed, the first answer wins and stops the others; the proof log says who a
 
 from __future__ import annotations
 
+import threading
 import time
 
 import numpy as np
@@ -12,6 +13,7 @@ import scipy.sparse as sp
 from uavmilp import MilpParams, solve
 from uavmilp.generate import generate
 from uavmilp.milp import solve as milp_solve
+from uavmilp.milp.certify import scip_available
 from uavmilp.milp.highs import MatrixModel, MipRun, _Watch, _winner, load, race, set_options, solve_mip
 from uavmilp.progress import Clock, silent
 from uavmilp.result import ProofStep, Termination
@@ -117,3 +119,65 @@ def test_a_proof_step_reads_as_a_sentence():
     assert step.describe() == "at most 11 UAVs: infeasible (76 nodes, 287 s, racer 1 of 2)"
     assert step.to_dict()["nodes"] == 76 and "racer" in step.to_dict()
     assert ProofStep(5, "network check: agrees").describe() == "at most 5 UAVs: network check: agrees"
+
+
+# -- SCIP in the portfolio -----------------------------------------------------------------------------
+
+needs_scip = pytest.mark.skipif(not scip_available(), reason="pyscipopt is not installed")
+
+
+@needs_scip
+def test_scip_answers_a_question_and_stops_a_slower_highs():
+    """SCIP proves 2 x = 1 infeasible at once; the HiGHS run on a market split is stopped."""
+    from uavmilp.milp.scip import ScipRacer
+
+    slow = load(_market_split())
+    set_options(slow, [("threads", 1), ("time_limit", 60.0)])
+    clock = Clock(60.0)
+    t0 = time.perf_counter()
+    run = solve_mip([slow], clock, None, silent(), others=[ScipRacer(_infeasible(), 1.0, clock)])
+    assert time.perf_counter() - t0 < 20
+    assert run.termination == Termination.INFEASIBLE and run.racer == 1 and run.racers == 2
+    assert run.highs_status == "SCIP infeasible"
+
+
+@needs_scip
+def test_a_scip_solution_is_a_full_vector_of_the_matrix():
+    from uavmilp.milp.scip import ScipRacer
+
+    m = MatrixModel(
+        cost=np.array([1.0, 1.0]),
+        a=sp.csc_array(np.array([[1.0, 1.0]])),
+        col_lower=np.zeros(2),
+        col_upper=np.full(2, 3.0),
+        row_lower=np.array([2.0]),
+        row_upper=np.array([np.inf]),
+        integral=np.ones(2, dtype=np.int32),
+    )
+    clock = Clock(10.0)
+    racer = ScipRacer(m, 1.0, clock)
+    racer.start(threading.Event())
+    assert racer.done.wait(10.0) and racer.settled()
+    run = racer.result()
+    assert run.x is not None and m.is_feasible(run.x) and run.x.sum() >= 2
+
+
+@needs_scip
+def test_a_descent_with_scip_logs_which_engine_answered(monkeypatch):
+    monkeypatch.setattr(milp_solve, "available_cores", lambda: 2)
+    inst = generate("line", n=4, horizon=36)
+    r = solve(inst, "milp", MilpParams(time_limit_s=60.0, force=True))
+    assert r.status == "optimal" and r.uavs == 7
+    step = r.stats.descent[0]
+    assert step.racers == 2 and (step.engine.startswith("SCIP ") == (step.racer == 1))
+    off = solve(inst, "milp", MilpParams(time_limit_s=60.0, force=True, scip=False))
+    assert all(s.engine.startswith("HiGHS ") for s in off.stats.descent) and off.uavs == 7
+
+
+def test_without_scip_the_portfolio_is_highs_alone(monkeypatch):
+    from uavmilp.milp import certify
+
+    monkeypatch.setattr(milp_solve, "available_cores", lambda: 2)
+    monkeypatch.setattr(certify, "scip_available", lambda: False)
+    r = solve(generate("line", n=4, horizon=36), "milp", MilpParams(time_limit_s=60.0, force=True))
+    assert r.uavs == 7 and all(s.engine.startswith("HiGHS ") and s.racers == 2 for s in r.stats.descent)
