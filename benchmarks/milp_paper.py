@@ -40,20 +40,29 @@ def row(inst, time_limit, cle_start=True, **opts):
     }
 
 
-def three_subarea_cases():
-    """3 subareas with distance-priced moves or mixed cover energies, T = 12 and 16."""
+def subarea_cases(n):
+    """n subareas with distance-priced moves (a line, random points) or mixed cover energies
+    (1, 2, ..., n on the line), T = 12 and 16."""
     from uavmilp.generate import generate
 
     out = []
     for horizon in (12, 16):
-        line = generate("line", n=3, horizon=horizon)
-        out += [line, generate("random", n=3, seed=1, horizon=horizon)]
-        out.append(line.with_changes(cover_energy=(0.0, 1.0, 2.0, 3.0), name=f"line-3-mixed-T{horizon}"))
+        line = generate("line", n=n, horizon=horizon)
+        out += [line, generate("random", n=n, seed=1, horizon=horizon)]
+        mixed = tuple(float(c) for c in range(n + 1))  # the station's entry is unused
+        out.append(line.with_changes(cover_energy=mixed, name=f"line-{n}-mixed-T{horizon}"))
     return out
 
 
-def search_row(inst, time_limit, search):
-    params = MilpParams(formulation="paper", force=True, time_limit_s=time_limit, threads=1, search=search)
+def three_subarea_cases():
+    """3 subareas with distance-priced moves or mixed cover energies, T = 12 and 16."""
+    return subarea_cases(3)
+
+
+def search_row(inst, time_limit, search, symmetry=True):
+    params = MilpParams(
+        formulation="paper", force=True, time_limit_s=time_limit, threads=1, search=search, symmetry=symmetry
+    )
     r = solve_milp(inst, params)
     return {
         "instance": inst.name,
@@ -61,7 +70,10 @@ def search_row(inst, time_limit, search):
         "status": str(r.status),
         "milp": r.uavs,
         "bound": r.bound,
+        "lp_bound": r.stats.lp_bound,
+        "warm": r.stats.warm_start_uavs,
         "seconds": round(r.time_s, 2),
+        "nodes": r.stats.nodes,
         "descent": " ".join(f"{k}:{o}" for k, o in r.stats.descent),
     }
 
@@ -71,10 +83,18 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=120.0)
     ap.add_argument("--quick", action="store_true", help="only the 4-subarea uniform instance")
     ap.add_argument("--three", action="store_true", help="only the 3-subarea descent vs min-fleet table")
+    ap.add_argument("--four", action="store_true", help="only the same table on 4 subareas")
+    ap.add_argument(
+        "--breakers", type=int, metavar="N", help="only the symmetry-breaker ablation on the N-subarea instances"
+    )
     args = ap.parse_args()
     solve_milp(uniform_instance(1, 4, 4), MilpParams(force=True))  # warm up imports so the first row is fair
     if args.three:
         return three_subareas()
+    if args.four:
+        return subareas_table(4)
+    if args.breakers is not None:
+        return breaker_ablation(args.breakers)
     target = uniform_instance(4, 12, 10, 1, 1, 2)
     rows = [row(target, args.time_limit)]
     if not args.quick:
@@ -111,9 +131,47 @@ def main() -> None:
 
 
 def three_subareas() -> None:
-    rows = [search_row(i, 60.0, s) for i in three_subarea_cases() for s in ("descent", "min-fleet")]
-    print("\n## 3 subareas, distance moves or mixed covers: feasibility descent vs minimising F (60 s, 1 thread)\n")
-    print(pd.DataFrame(rows).to_markdown(index=False))
+    subareas_table(3)
+
+
+def subareas_table(n: int) -> None:
+    rows = [search_row(i, 60.0, s) for i in subarea_cases(n) for s in ("descent", "min-fleet")]
+    print(f"\n## {n} subareas, distance moves or mixed covers: feasibility descent vs minimising F (60 s, 1 thread)\n")
+    print(pd.DataFrame(rows).to_markdown(index=False), flush=True)
+
+
+# The symmetry breakers of the paper model (uavmilp.milp.paper.BREAKERS), with and without each.
+BREAKER_VARIANTS = [
+    ("none", None),
+    ("ordered use", ("used_uavs_come_first",)),
+    ("ordered use + first departures", ("used_uavs_come_first", "first_departures_in_index_order")),
+    ("ordered use + lexicographic", ("used_uavs_come_first", "first_departures_in_lexicographic_order")),
+    ("first departures alone", ("first_departures_in_index_order",)),
+    ("lexicographic alone", ("first_departures_in_lexicographic_order",)),
+]
+
+
+def breaker_ablation(n: int) -> None:
+    """The descent on the n-subarea instances under each set of symmetry breakers (60 s, 1 thread)."""
+    from uavmilp.milp import FORMULATIONS
+    from uavmilp.milp.paper import Paper
+
+    default = FORMULATIONS["paper"]
+    rows = []
+    try:
+        for inst in subarea_cases(n):
+            for label, breakers in BREAKER_VARIANTS:
+                FORMULATIONS["paper"] = Paper(breakers=breakers or ())
+                r = search_row(inst, 60.0, "descent", symmetry=breakers is not None)
+                rows.append({"breakers": label, **r})
+    finally:
+        FORMULATIONS["paper"] = default
+    print(f"\n## {n} subareas: the symmetry breakers of the paper model, descent (60 s, 1 thread)\n")
+    table = pd.DataFrame(rows).drop(columns=["search"])
+    print(table.to_markdown(index=False))
+    proven = table.assign(proven=table.status == "optimal").groupby("breakers", sort=False)
+    summary = proven.agg(proven=("proven", "sum"), seconds=("seconds", "sum"), nodes=("nodes", "sum"))
+    print("\n" + summary.to_markdown(), flush=True)
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from uavmilp import MilpParams, SlottedInstance, schedule_from_dict, solve_milp,
 from uavmilp.energy import REL_TOL
 from uavmilp.generate import Energies, generate
 from uavmilp.milp.compile import compile_model
-from uavmilp.milp.paper import build_paper_model, warm_start_values
+from uavmilp.milp.paper import BREAKERS, build_paper_model, warm_start_values
 
 
 def test_sparse_sets_follow_the_start_and_end_rules():
@@ -71,3 +71,90 @@ def test_a_paper_proof_the_network_contradicts_is_not_taken(monkeypatch):
     r = solve_milp(LINE3, MilpParams(formulation="paper", force=True, time_limit_s=20.0))
     assert r.bound <= 6
     assert any("is not taken" in n for n in r.stats.notes)
+
+
+# Symmetry breakers (docs/formulation.md, "Symmetry between identical UAVs").
+SPARES_2 = [  # a verified 4-UAV schedule of uniform_instance(2, 6, 5, 1, 1, 1), rows not in departure order
+    ["idle", "idle", "idle", "move:0>1", "cover:1", "cover:1", "move:1>0"],
+    ["move:0>2", "cover:2", "cover:2", "move:2>0", "charge", "idle", "idle"],
+    ["idle", "idle", "move:0>2", "cover:2", "cover:2", "cover:2", "move:2>0"],
+    ["move:0>1", "cover:1", "cover:1", "cover:1", "move:1>0", "charge", "idle"],
+]
+
+
+def _matrix_and_values(breakers):
+    inst = uniform_instance(2, 6, 5, 1, 1, 1)
+    schedule = schedule_from_dict({"format": "uavmilp-schedule/1", "actions": SPARES_2})
+    matrix, keys, _ = compile_model(build_paper_model(inst, uavs=5, breakers=breakers))
+    return matrix, keys, warm_start_values(inst, schedule, 5)
+
+
+def _vector(keys, values, swap=None):
+    """The values as a vector over ``keys``; ``swap`` = (m1, m2) exchanges two UAVs' labels."""
+    rename = {} if swap is None else {swap[0]: swap[1], swap[1]: swap[0]}
+
+    def key(name, idx):
+        if name == "x":
+            return name, rename.get(idx, idx)
+        if name == "y":
+            return name, (*idx[:2], rename.get(idx[2], idx[2]), idx[3])
+        if name == "z":
+            return name, (idx[0], rename.get(idx[1], idx[1]), idx[2])
+        return name, (rename.get(idx[0], idx[0]), idx[1])
+
+    moved = {key(n, i): v for (n, i), v in values.items()}
+    return np.array([moved.get(k, 0.0) for k in keys])
+
+
+def test_the_warm_start_labelling_satisfies_every_breaker_at_once():
+    matrix, keys, values = _matrix_and_values(BREAKERS)
+    assert matrix.is_feasible(_vector(keys, values))
+    departures = [min((t, j) for (name, (i, j, m, t)) in _moves(values) if i == 0 and m == u) for u in range(1, 5)]
+    assert departures == sorted(departures) == [(0, 1), (0, 2), (2, 2), (3, 1)]
+    assert values[("x", 5)] == 0.0
+
+
+def _moves(values):
+    return [(name, idx) for (name, idx), v in values.items() if name == "y" and v == 1.0]
+
+
+@pytest.mark.parametrize("breaker", BREAKERS[1:])
+def test_a_departure_breaker_cuts_the_swapped_labelling_only(breaker):
+    """UAVs 1 (departs to 1 in slot 0) and 3 (to 2 in slot 2) swapped: both used, so ordered use
+    still holds; the departure orders do not."""
+    matrix, keys, values = _matrix_and_values(("used_uavs_come_first", breaker))
+    assert matrix.is_feasible(_vector(keys, values))
+    assert not matrix.is_feasible(_vector(keys, values, swap=(1, 3)))
+    loose, loose_keys, _ = _matrix_and_values(("used_uavs_come_first",))
+    assert loose.is_feasible(_vector(loose_keys, values, swap=(1, 3)))
+
+
+def test_lexicographic_breaker_orders_ties_in_slot_by_subarea():
+    """UAVs 1 (to subarea 1 in slot 0) and 2 (to subarea 2 in slot 0) swapped: same slot, so only
+    the lexicographic order tells them apart."""
+    index, index_keys, values = _matrix_and_values(("first_departures_in_index_order",))
+    lex, lex_keys, _ = _matrix_and_values(("first_departures_in_lexicographic_order",))
+    assert index.is_feasible(_vector(index_keys, values, swap=(1, 2)))
+    assert not lex.is_feasible(_vector(lex_keys, values, swap=(1, 2)))
+
+
+def test_an_unknown_breaker_is_refused():
+    with pytest.raises(ValueError, match="unknown symmetry breakers"):
+        build_paper_model(uniform_instance(1, 4, 4), 2, breakers=("fastest_first",))
+
+
+TINY = [uniform_instance(2, 6, 5, 1, 1, 1), uniform_instance(1, 8, 4, 1, 1, 1), generate("line", n=2, horizon=7)]
+
+
+@pytest.mark.parametrize("breakers", [BREAKERS[1:2], BREAKERS[2:3], BREAKERS], ids=["index", "lexicographic", "all"])
+@pytest.mark.parametrize("inst", TINY, ids=lambda i: i.name)
+def test_no_breaker_cuts_off_the_optimum(inst, breakers, monkeypatch):
+    """Without a warm start (N (T-1) candidate UAVs) the model must find the optimum itself."""
+    from uavmilp.milp import FORMULATIONS
+    from uavmilp.milp.paper import Paper
+
+    optimum = solve_milp(inst, MilpParams(warm_start=False, threads=1))
+    assert optimum.status == "optimal"
+    monkeypatch.setitem(FORMULATIONS, "paper", Paper(breakers=breakers))
+    r = solve_milp(inst, MilpParams(formulation="paper", warm_start=False, threads=1, time_limit_s=20.0))
+    assert r.status == "optimal" and r.verified and r.uavs == optimum.uavs

@@ -54,17 +54,45 @@ def estimated_columns(instance: SlottedInstance, uavs: int) -> int:
     return uavs * ((t + 1) * (n * (n + 1) + 3) + n * (t - 1))
 
 
+#: The symmetry breakers between identical UAVs (docs/formulation.md, "Symmetry between identical UAVs"),
+#: each the name of the constraint that states it.
+BREAKERS = ("used_uavs_come_first", "first_departures_in_index_order", "first_departures_in_lexicographic_order")
+DEFAULT_BREAKERS = ("used_uavs_come_first",)
+
+
 def build_paper_model(
-    instance: SlottedInstance, uavs: int, symmetry: bool = True, fleet_bound: int | None = None
+    instance: SlottedInstance,
+    uavs: int,
+    symmetry: bool = True,
+    fleet_bound: int | None = None,
+    breakers: Iterable[str] | None = None,
 ) -> Any:
     """The paper's MILP for ``uavs`` candidate UAVs (an upper bound on the fleet), a Pyomo ``ConcreteModel``.
 
-    ``fleet_bound``, a proven lower bound (docs/bounds.md), becomes the valid
-    cut ``fleet_at_least_bound``: HiGHS can then stop as soon as it meets it."""
+    Parameters
+    ----------
+    instance
+        A horizon-mode slotted instance.
+    uavs
+        The size of the UAV index set.
+    symmetry
+        Add the symmetry breakers ``breakers``; False adds none.
+    fleet_bound
+        A proven lower bound (docs/bounds.md): the valid cut
+        ``fleet_at_least_bound``, so HiGHS can stop as soon as it meets it.
+    breakers
+        Names in :data:`BREAKERS` (default :data:`DEFAULT_BREAKERS`). Every
+        schedule can be relabelled so that all of them hold at once
+        (docs/formulation.md), so none cuts off an optimum.
+    """
     import pyomo.environ as pyo
 
     if instance.mode != "horizon":
         raise ValueError("the paper formulation is a horizon-mode model")
+    chosen = (tuple(DEFAULT_BREAKERS if breakers is None else breakers)) if symmetry else ()
+    unknown = [b for b in chosen if b not in BREAKERS]
+    if unknown:
+        raise ValueError(f"unknown symmetry breakers {unknown}; known: {', '.join(BREAKERS)}")
     mdl = pyo.ConcreteModel(name=f"paper[{instance.name}]")
     _sets(mdl, instance, uavs)
     _variables(mdl)
@@ -77,13 +105,72 @@ def build_paper_model(
         expr=sum(mdl.x[m] for m in mdl.UAVS) >= (fleet_bound or 0),
         doc="a proven lower bound (the descent also caps this row at the fleet it tries)",
     )
-    if symmetry:
+    _symmetry_breakers(mdl, rows, instance, chosen)
+    return mdl
+
+
+def _departure_order(instance: SlottedInstance) -> list[tuple[int, int]]:
+    """Every departure (slot t, subarea j) in lexicographic order: by slot, then by subarea."""
+    return [(t, j) for t in range(instance.horizon) for j in range(1, instance.subareas + 1)]
+
+
+def _symmetry_breakers(mdl: Any, rows: _Rows, instance: SlottedInstance, chosen: tuple[str, ...]) -> None:
+    """Constraints that order identical UAVs (docs/formulation.md, "Symmetry between identical UAVs").
+
+    A departure is a move out of the station, ``y[0, j, m, t]``; a UAV's first
+    departure is its earliest. Each constraint below holds once the rows of
+    any schedule are sorted by their first departure (slot, then subarea),
+    rows that never leave last.
+    """
+    import pyomo.environ as pyo
+
+    Skip = pyo.Constraint.Skip
+    last = len(mdl.UAVS)
+
+    def departs(m: int, t: int) -> Any:
+        return sum(rows.out_of.get((0, m, t), []))
+
+    if "used_uavs_come_first" in chosen:
 
         @mdl.Constraint(mdl.UAVS, doc="symmetry breaker: identical UAVs are used in index order")
         def used_uavs_come_first(mdl: Any, m: int) -> Any:
-            return mdl.x[m] >= mdl.x[m + 1] if m < uavs else pyo.Constraint.Skip
+            return mdl.x[m] >= mdl.x[m + 1] if m < last else Skip
 
-    return mdl
+    if "first_departures_in_index_order" in chosen:
+        # "m + 1 departs in slot t => m departed in some slot s <= t": applied to m + 1's first departure,
+        # this is first(m) <= first(m + 1); at its later departures it follows from that.
+        @mdl.Constraint(
+            mdl.UAVS, mdl.SLOTS, doc="symmetry breaker: UAV m departs for the first time no later than UAV m+1"
+        )
+        def first_departures_in_index_order(mdl: Any, m: int, t: int) -> Any:
+            if m == last or t == instance.horizon:
+                return Skip  # no UAV after the last; nobody departs in slot T (rule 4)
+            return departs(m + 1, t) <= sum(departs(m, s) for s in range(t + 1))
+
+    if "first_departures_in_lexicographic_order" in chosen:
+        order = _departure_order(instance)
+        rank = {d: r for r, d in enumerate(order)}
+
+        @mdl.Constraint(
+            mdl.UAVS,
+            mdl.SLOTS,
+            mdl.SUBAREAS,
+            doc="symmetry breaker: UAV m's first departure (slot, then subarea) comes no later than UAV m+1's",
+        )
+        def first_departures_in_lexicographic_order(mdl: Any, m: int, t: int, j: int) -> Any:
+            if m == last or t == instance.horizon:
+                return Skip
+            earlier = order[: rank[t, j] + 1]
+            return mdl.y[0, j, m + 1, t] <= sum(mdl.y[0, i, m, s] for s, i in earlier)
+
+
+def first_departure(schedule: Schedule, row: int) -> tuple[int, int]:
+    """The (slot, subarea) of a row's first move out of the station; rows that never leave sort last."""
+    out = np.flatnonzero((schedule.kind[row] == MOVE) & (schedule.src[row] == 0))
+    if len(out) == 0:
+        return (schedule.slots, 0)
+    t = int(out[0])
+    return (t, int(schedule.dst[row, t]))
 
 
 def _sets(mdl: Any, instance: SlottedInstance, uavs: int) -> None:
@@ -223,10 +310,14 @@ def _energy_constraints(mdl: Any, rows: _Rows, instance: SlottedInstance) -> Non
 def warm_start_values(instance: SlottedInstance, schedule: Schedule, uavs: int) -> dict[tuple[str, Any], float]:
     """Every variable's value for a verified schedule, zeros included.
 
-    Rows are ordered used-first so that the symmetry breakers hold; rows past
-    the schedule's are unused UAVs that idle.
+    Used rows come first, by their first departure (slot, then subarea), so
+    that every symmetry breaker holds; rows past the schedule's are unused
+    UAVs that idle.
     """
-    used = [m for m in range(schedule.rows) if (schedule.kind[m] == MOVE).any()]
+    used = sorted(
+        (m for m in range(schedule.rows) if (schedule.kind[m] == MOVE).any()),
+        key=lambda m: first_departure(schedule, m),
+    )
     if len(used) > uavs:
         raise ValueError(f"warm start has {len(used)} UAVs, the model {uavs}")
     vals: dict[tuple[str, Any], float] = {}
@@ -333,6 +424,9 @@ class Paper:
     summary = "the paper's per-UAV x/y/z model with its constraints (1)-(10), linearised (horizon mode)"
     energy_grid = False
 
+    def __init__(self, breakers: tuple[str, ...] = DEFAULT_BREAKERS) -> None:
+        self.breakers = breakers  # the symmetry breakers of every model it builds (symmetry on)
+
     def unsupported(self, instance: SlottedInstance, params: MilpParams) -> str | None:
         if instance.mode != "horizon":
             return "the paper formulation solves horizon-mode instances only"
@@ -355,7 +449,9 @@ class Paper:
         need_s = estimated_columns(instance, uavs) * SECONDS_PER_COLUMN
         if need_s > clock.left():
             raise OutOfTime(f"the paper model ({uavs} candidate UAVs) would take about {need_s:.0f} s to build")
-        model = build_paper_model(instance, uavs, symmetry=spec.symmetry, fleet_bound=spec.fleet_bound)
+        model = build_paper_model(
+            instance, uavs, symmetry=spec.symmetry, fleet_bound=spec.fleet_bound, breakers=self.breakers
+        )
         clock.check()
         net = state_network(instance, spec.memory_bytes)
         matrix, keys, _ = compile_model(model)
