@@ -1,17 +1,23 @@
 """The paper MILP on uniform instances: size, timings, optimum, bound, heuristics.
 
-    python benchmarks/milp_paper.py [--time-limit 120] [--quick | --three]
+    python benchmarks/milp_paper.py [--time-limit 120] [--quick | --three | --four | --breakers N]
 
 Prints two tables: the 4-subarea uniform instance (instances/small-uniform-4.json) and the growth with the horizon and
 with N; and an ablation of the warm start and the symmetry breakers. Every
 run uses the paper formulation warm-started by CLE and is forced to solve (no
 shortcut through a heuristic that meets the bound), so the numbers measure
 the model; the bound cut F >= the combinatorial bound is part of the model.
+
+``--three`` / ``--four``: 3 or 4 subareas with distance-priced moves or mixed
+cover energies, T = 12 and 16, feasibility descent against minimising F.
+``--breakers N``: the descent on those N-subarea instances with and without
+each symmetry breaker of the paper model (uavmilp.milp.paper.BREAKERS).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 import pandas as pd
 
@@ -164,13 +170,18 @@ def breaker_ablation(n: int) -> None:
                 FORMULATIONS["paper"] = Paper(breakers=breakers or ())
                 r = search_row(inst, 60.0, "descent", symmetry=breakers is not None)
                 rows.append({"breakers": label, **r})
+                print(label, r, file=sys.stderr, flush=True)  # each row as it comes: the table takes long
     finally:
         FORMULATIONS["paper"] = default
     print(f"\n## {n} subareas: the symmetry breakers of the paper model, descent (60 s, 1 thread)\n")
     table = pd.DataFrame(rows).drop(columns=["search"])
     print(table.to_markdown(index=False))
-    proven = table.assign(proven=table.status == "optimal").groupby("breakers", sort=False)
-    summary = proven.agg(proven=("proven", "sum"), seconds=("seconds", "sum"), nodes=("nodes", "sum"))
+    # "optimal" also counts the warm start meeting the network LP's bound; "own" counts the rows where
+    # the model found a schedule at the bound itself, which is what the breakers can change.
+    marked = table.assign(proven=table.status == "optimal", own=table.descent.str.contains("found"))
+    summary = marked.groupby("breakers", sort=False).agg(
+        proven=("proven", "sum"), own=("own", "sum"), seconds=("seconds", "sum"), nodes=("nodes", "sum")
+    )
     print("\n" + summary.to_markdown(), flush=True)
 
 
