@@ -403,3 +403,11 @@ def test_the_wheel_holds_the_library(tmp_path):
     wanted = {"uavmilp/lib_data/index.csv", "uavmilp/lib_data/library.toml"}
     wanted |= {f"uavmilp/lib_data/{p}" for e in lib.entries for p in (e.file, e.schedule)}
     assert wanted <= names
+
+
+def test_every_proven_bound_source_enters_the_library():
+    """The sortie model's exact-energy bound (sortie_lp) closes library rows as any relaxation does."""
+    from uavmilp.result import BoundSource
+
+    assert RELAXATION_SOURCES == {str(s) for s in BoundSource} and "sortie_lp" in RELAXATION_SOURCES
+    assert "conservative" not in RELAXATION_SOURCES

@@ -42,6 +42,7 @@ from .errors import InputError
 from .instance import SlottedInstance
 from .io import dumps, parse_instance, read_schedule, read_text, write_atomic, write_schedule
 from .physical import PhysicalInstance
+from .result import BoundSource
 from .schedule import Schedule
 from .verify import verify
 
@@ -53,8 +54,9 @@ META = "library.toml"
 """The file that makes a directory a library: its format, index, counts and families."""
 """The format (and version) of a library directory's ``library.toml``."""
 
-RELAXATION_SOURCES = frozenset({"combinatorial", "lp", "milp", "relaxed", "descent"})
-"""Bound sources whose proofs bound every schedule the verifier accepts (docs/bounds.md).
+RELAXATION_SOURCES = frozenset(str(source) for source in BoundSource)
+"""Bound sources whose proofs bound every schedule the verifier accepts (docs/bounds.md): every
+:class:`~uavmilp.result.BoundSource`, the sortie model's exact-energy bound (``sortie_lp``) among them.
 A bound from anything else (a conservative model, a guess) never enters the library."""
 
 INDEX_COLUMNS = (
