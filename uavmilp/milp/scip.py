@@ -14,6 +14,7 @@ HiGHS's. pyscipopt is imported on use.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import threading
 import time
@@ -62,9 +63,11 @@ class ScipRacer:
             left = self.clock.left()
             if math.isfinite(left):
                 scip.setParam("limits/time", max(1e-3, left))
+            if self._stop.is_set():  # settled while the model was built: SCIP never runs (nor may it be read)
+                self._run = MipRun(Termination.INTERRUPTED, "SCIP not started", None, None, None, 0, 0.0)
+                return
             self._scip = scip
-            if not self._stop.is_set():
-                scip.optimizeNogil()
+            scip.optimizeNogil()
             self._status = str(scip.getStatus())
             self._run = self._answer(scip, xs)
         except BaseException as exc:  # SCIP's failure loses the race; it never ends the solve
@@ -77,7 +80,9 @@ class ScipRacer:
         """Ask SCIP to stop (asked again until it does: a request before its solve began is lost)."""
         self._stop.set()
         if self._scip is not None and not self.done.is_set():
-            self._scip.interruptSolve()
+            # SCIP refuses the request before its solve has begun: the race asks again on its next turn
+            with contextlib.suppress(Exception):
+                self._scip.interruptSolve()
 
     def settled(self) -> bool:
         return self.done.is_set() and self._status in _SETTLED
