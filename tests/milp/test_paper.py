@@ -62,10 +62,12 @@ def test_a_paper_proof_the_network_contradicts_is_not_taken(monkeypatch):
 
     real = highs.solve_mip
 
-    def lying(h, clock, gap, progress, objective="fleet", options=()):
+    def lying(h, clock, gap, progress, objective="fleet", options=(), others=()):
         if objective == "moves":  # the paper model's fixed-fleet steps (the network check calls HiGHS itself)
+            for other in others:  # a racer of another engine is not started: the lie answers at once
+                other.ask_stop()
             return highs.MipRun(highs.Termination.INFEASIBLE, "Infeasible", None, None, None, 0, 0.0)
-        return real(h, clock, gap, progress, objective, options)
+        return real(h, clock, gap, progress, objective, options, others)
 
     monkeypatch.setattr("uavmilp.milp.solve.solve_mip", lying)
     r = solve_milp(LINE3, MilpParams(formulation="paper", force=True, time_limit_s=20.0))
