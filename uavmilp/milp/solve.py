@@ -23,6 +23,7 @@ What counts as a proof (docs/bounds.md):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -471,7 +472,7 @@ def _descend(
        dual bound (root cuts, branching) can prove what the fixed-fleet runs could not.
 
     With more than one core, every question is asked of a portfolio of HiGHS runs
-    at once (:func:`_portfolio`); the first answer wins.
+    at once (``_Descent``, docs/bounds.md "The portfolio"); the first answer wins.
     """
     d = _Descent(run, h, model, spec, bound, source)
     t0 = time.perf_counter()
@@ -507,6 +508,7 @@ def _scip_installed() -> bool:
     return scip_available()
 
 
+@functools.cache
 def _scip_version() -> str:
     from .certify import _pyscipopt
 
