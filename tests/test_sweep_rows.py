@@ -15,7 +15,7 @@ import pytest
 
 from uavmilp import uniform_instance, write_instance
 from uavmilp.cli import main
-from uavmilp.sweep import COLUMN_TABLE, Column, columns, load_config, markdown_table, run_sweep, run_task
+from uavmilp.sweep import COLUMN_TABLE, Column, columns, load_config, make_row, markdown_table, run_sweep, run_task
 from uavmilp.sweep import rows as sweep_rows
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -133,3 +133,21 @@ def test_a_failing_run_is_an_error_row_with_a_status_rule_of_one(tmp_path, monke
     row = run_task(task)
     assert (row["status"], row["verified"], row["certified"], row["bound"]) == ("error", False, False, None)
     assert row["message"] == f"{type(exc).__name__}: {exc}" and row["run_id"] == task.run_id
+
+
+def test_a_certified_sweep_records_the_verdict_and_a_plain_one_leaves_it_empty(tmp_path):
+    """line-2/3 (tiny): ``certify = true`` puts the second engine's verdict in the row, as
+    `solve --certify` reports it; without it the cell is empty."""
+    from uavmilp import MilpParams, solve
+    from uavmilp.generate import generate
+
+    (tmp_path / "s.toml").write_text(
+        'name = "c"\noutput = "out.csv"\nmethods = ["milp"]\n\n[milp]\ncertify = true\nforce = true\n'
+        'time_limit_s = 30\n\n[[instances]]\nfamily = "line"\nn = [2]\n'
+    )
+    row = run_task(load_config(tmp_path / "s.toml").tasks[0])
+    alone = solve(generate("line", n=2), "milp", MilpParams(certify=True, force=True, time_limit_s=30))
+    assert alone.certificate is not None
+    assert row["certificate"] == alone.certificate.verdict
+    plain = make_row(load_config(tmp_path / "s.toml").tasks[0], {"status": "optimal"})
+    assert plain["certificate"] is None

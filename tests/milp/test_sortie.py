@@ -314,3 +314,16 @@ def test_time_profile_bound_on_the_paper_rows(kw, bound):
 
     inst = as_slotted(physical_from_dict(table2(**kw)))
     assert ceil_bound(_profile_bound(inst)) == bound
+
+
+def test_the_summary_says_when_the_sortie_bound_is_lagrangian_and_when_it_is_the_lp():
+    """tiny: the timeline bound meets the warm start before pricing closes (a Lagrangian bound on the
+    LP); grid-2x2 runs to the end: pricing closes and the bound is the LP's own value."""
+    from uavmilp import MilpParams
+
+    early = solve(CASES[0], "milp", MilpParams(formulation="sortie", force=True, threads=1))
+    assert early.stats is not None and early.stats.lp_bound == 4
+    assert early.stats.lp_model is not None and "Lagrangian bound" in early.stats.lp_model
+    closed = solve(CASES[5], "milp", MilpParams(formulation="sortie", force=True, threads=1))
+    assert closed.stats is not None and any("pricing closed" in n for n in closed.stats.notes)
+    assert closed.stats.lp_model == "the sortie model"

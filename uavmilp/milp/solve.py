@@ -182,7 +182,9 @@ def _own_search(run: _Run, formulation: OwnSearch, spec: BuildSpec, stats: MilpS
     stats = dataclasses.replace(
         stats,
         lp_bound=out.bound,
-        lp_model=f"the {formulation.name} model",
+        # Until pricing closes, the bound is a Lagrangian bound on that LP, not the LP's value.
+        lp_model=f"the {formulation.name} model"
+        + ("" if out.closed or out.bound is None else "; a Lagrangian bound, as pricing did not close"),
         search="column generation",
         search_s=round(out.pricing_s + out.master_s + out.mip_s, 4),
         lp_s=round(out.pricing_s + out.master_s, 4),
@@ -441,15 +443,22 @@ def _two_sided(run: _Run, spec: BuildSpec, r: float, stats: MilpStats) -> MilpOu
     return MilpOutcome(best, True, bound, source, high.termination, None, why, stats)
 
 
+def _capped(model: BuiltModel, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The capped columns and their upper bounds under "at most k UAVs" (no column carries more)."""
+    cols = model.capped_columns
+    if cols is None or not len(cols):
+        return np.zeros(0, dtype=np.int32), np.zeros(0)
+    return cols.astype(np.int32), np.minimum(model.matrix.col_upper[cols], float(k))
+
+
 def _fix_fleet(h: Any, model: BuiltModel, low: int, k: int) -> None:
     """At most k UAVs (the cut row low <= F <= k), and every capped column at most k."""
     cut = model.matrix.fleet_cut_row
     assert cut is not None
     h.changeRowBounds(cut, float(low), float(k))
-    cols = model.capped_columns
-    if cols is not None and len(cols):
-        upper = np.minimum(model.matrix.col_upper[cols], float(k))
-        h.changeColsBounds(len(cols), cols.astype(np.int32), model.matrix.col_lower[cols], upper)
+    cols, upper = _capped(model, k)
+    if len(cols):
+        h.changeColsBounds(len(cols), cols, model.matrix.col_lower[cols], upper)
 
 
 # Shares of the time left. Most proofs at the bound come within the first 60 s (benchmarks/exact_scale.py),
@@ -576,10 +585,9 @@ class _Descent:
         assert m.fleet_cut_row is not None and self.model.search_cost is not None
         lower, upper = m.row_lower.copy(), m.row_upper.copy()
         lower[m.fleet_cut_row], upper[m.fleet_cut_row] = float(self.low), float(k)
-        cols = self.model.capped_columns
+        cols, capped = _capped(self.model, k)
         col_upper = m.col_upper.copy()
-        if cols is not None and len(cols):
-            col_upper[cols] = np.minimum(col_upper[cols], float(k))
+        col_upper[cols] = capped
         question = dataclasses.replace(
             m, cost=self.model.search_cost, row_lower=lower, row_upper=upper, col_upper=col_upper
         )

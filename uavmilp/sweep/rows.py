@@ -18,7 +18,7 @@ from typing import Any
 from .. import __version__
 from ..errors import InputError
 from ..provenance import code_state
-from ..result import Result
+from ..result import BoundSource, Result
 from .identity import Task
 
 Cell = Callable[[Task, Mapping[str, Any]], Any]
@@ -69,6 +69,14 @@ def _gap_pct(task: Task, res: Mapping[str, Any]) -> float | None:
     return None if res.get("gap") is None else round(100.0 * res["gap"], 3)
 
 
+def _certificate(task: Task, res: Mapping[str, Any]) -> str | None:
+    cert = res.get("certificate")
+    return None if cert is None else cert.get("verdict")
+
+
+_SOURCES = ", ".join(f"`{s.value}`" for s in BoundSource)
+
+
 def _params(task: Task, res: Mapping[str, Any]) -> str:
     return json.dumps(task.params, sort_keys=True) if task.params else ""
 
@@ -94,13 +102,20 @@ COLUMN_TABLE: tuple[Column, ...] = (
     from_result("paper_uavs", "UAVs", "the paper's own count N + Σk (SM, CLE)"),
     from_result("paper_additional_uavs", "UAVs", "the paper's count − N"),
     from_result("bound", "UAVs", "the best proven lower bound of the run (empty when infeasible)"),
-    from_result("bound_source", "", "where `bound` comes from (`combinatorial`, `lp`, `milp`, `relaxed`, `descent`)"),
+    from_result("bound_source", "", f"where `bound` comes from ({_SOURCES})"),
     from_result("continuous_bound", "UAVs", "physical instances: the bound of the paper's continuous-time problem"),
     from_result("certified", "", "verified and `bound >= uavs`"),
     Column("gap_abs", "UAVs", "`uavs − bound`, where the Result has a `gap`", "result", _gap_abs),
     Column("gap_pct", "%", "100 × the Result's `gap`, 3 decimals", "result", _gap_pct),
     from_result("time_s", "s", "wall-clock seconds of the run (discretization included)"),
     from_result("verified", "", "the verifier accepted the schedule behind `uavs`"),
+    Column(
+        "certificate",
+        "",
+        "with `certify = true`: a second engine's verdict on `bound` (`agrees`, `disagrees`, `undecided`)",
+        "result",
+        _certificate,
+    ),
     from_result("message", "", "a note, or the error"),
     Column("version", "", "the package version of the process that made the row", "run", lambda t, r: __version__),
     Column("code_state", "", "the code state of that process (`uavmilp.provenance`)", "run", lambda t, r: code_state()),
