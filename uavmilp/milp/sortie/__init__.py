@@ -20,7 +20,10 @@ columns), decoded to a :class:`~uavmilp.schedule.Schedule` by assigning
 sorties to UAVs greedily by their station times. A restricted master gives
 schedules, never bounds.
 
-Horizon mode only. Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`,
+Periodic mode: the same model on the cycle (cover and busy rows for slots
+0..P-1, sorties departing in 0..P-1 and wrapping mod P), the LP and the
+Lagrangian bounds as in horizon mode; the UAV-timeline bound is horizon mode's
+only (docs/formulation.md, "Periodic mode"). Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`,
 :mod:`.profile` (time-profile duals for the timeline bound).
 """
 
@@ -40,8 +43,9 @@ from ...progress import Clock, Progress
 from ...schedule import Schedule
 from ..highs import ceil_bound, set_start, solve_mip
 from .decode import decode
-from .flight import Flight, flight_energy_left, flights_of
-from .master import Master, chain_bound, chain_duals, lagrangian_bound, reduced_cost
+from .decode import decode_periodic
+from .flight import Flight, busy_slots, cover_slots, flight_energy_left, flights_of
+from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost
 from .pricing import RC_TOL, Chain, OutOfTimeInPricing, Pricer, Pricing
 from .profile import time_profile_duals
 
@@ -129,7 +133,7 @@ class Sortie:
     """
 
     name = "sortie"
-    summary = "column generation over sorties: exact-energy LP bound, restricted-master MIP schedules (horizon mode)"
+    summary = "column generation over sorties: exact-energy LP bound, restricted-master MIP schedules"
     energy_grid = False
 
     def __init__(
@@ -166,8 +170,6 @@ class Sortie:
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
-        if instance.mode != "horizon":
-            return "the sortie formulation supports horizon mode only"
         if params is not None and params.resolution is not None:
             return "--resolution applies to the aggregated formulation only (the sortie model has exact energies)"
         return None
@@ -186,7 +188,7 @@ class Sortie:
         Parameters
         ----------
         instance
-            A horizon-mode slotted instance.
+            A slotted instance, horizon or periodic mode.
         fleet_bound
             A proven lower bound on the fleet (the combinatorial bound); the
             MIP starts from it and the Lagrangian bound uses it.
@@ -238,8 +240,6 @@ class _Run:
         return (self.deadline if deadline is None else deadline) - time.perf_counter()
 
     def go(self) -> SortieOutcome:
-        if self.inst.mode != "horizon":
-            return self.outcome("the sortie formulation supports horizon mode only")
         try:
             self.generate()
             if self.met:
@@ -258,7 +258,7 @@ class _Run:
         if self.warm_flights:
             master.add(self.warm_flights)
         else:
-            master.add_artificial(float(inst.subareas * (inst.horizon - 1) + 1))
+            master.add_artificial(float(master.n_cover + 1))
         pricer = Pricer(inst)
         progress.say(f"master with {master.rows} rows, {len(master.flights)} seed sorties")
         alpha = form.smoothing
@@ -270,20 +270,19 @@ class _Run:
             except OutOfTimeInPricing:
                 self.message = "time limit during pricing"
                 return
-        if form.chain_every:
+        # The timeline bound is a horizon argument (one UAV's chain of sorties from slot 0 to T);
+        # periodic mode proves with the LP and the Lagrangian bound only (docs/formulation.md).
+        timeline = bool(form.chain_every) and inst.mode == "horizon"
+        if timeline:
             # Every cover worth 1: the timeline bound is N (T-1) / (most covers of one UAV's timeline),
             # at least the capacity argument of the combinatorial bound (docs/formulation.md).
             pi1 = np.zeros((inst.subareas + 1, inst.horizon + 1))
             pi1[1:, 1 : inst.horizon] = 1.0
             try:
-                ch, value = self.chain_at(pricer, pi1, None)
+                center, center_value = self.timeline(pricer, pi1, None, center, center_value)
             except OutOfTimeInPricing:
                 self.message = "time limit during pricing"
                 return
-            feasible = chain_duals(pi1, ch.ready)
-            if form.chain_center and feasible is not None and value > center_value:
-                # A dual feasible point of the whole LP: the smoothing centre (in-out stabilisation).
-                center, center_value = feasible, value
             if form.time_profile and not (form.stop_at_upper and (self.bound() or 0) >= self.upper):
                 # Duals by slot from the one-dimensional profile LP (uavmilp.milp.sortie.profile).
                 left = self.left(self.cg_deadline)
@@ -347,7 +346,7 @@ class _Run:
                         self.message = "pricing closed, but the final simplex solve did not finish"
                         return
                     value = final[0]
-                if form.chain_every:
+                if timeline:
                     # At the optimal duals the timeline bound equals the LP value (docs/formulation.md).
                     with contextlib.suppress(OutOfTimeInPricing):
                         self.chain_at(pricer, pi, None)
@@ -361,15 +360,12 @@ class _Run:
                 return
             if form.farley_every and self.iterations % form.farley_every == 0:
                 self.farley(pricer, p_sep, w_sep, pr, pi, w)
-            if form.chain_every and self.iterations % form.chain_every == 0:
+            if timeline and self.iterations % form.chain_every == 0:
                 try:
-                    ch, at_sep = self.chain_at(pricer, p_sep, (pi, w))
+                    center, center_value = self.timeline(pricer, p_sep, (pi, w), center, center_value)
                 except OutOfTimeInPricing:
                     self.message = "time limit during pricing"
                     return
-                feasible = chain_duals(p_sep, ch.ready)
-                if form.chain_center and feasible is not None and at_sep > center_value:
-                    center, center_value = feasible, at_sep
             if self.bound_met():
                 return
             progress.maybe(
@@ -382,15 +378,15 @@ class _Run:
 
     def uniform_center(self, pricer: Pricer) -> tuple[tuple[np.ndarray, np.ndarray] | None, float]:
         """The duals of the capacity argument of docs/bounds.md: every slot's busy UAV priced
-        1 / (T+1), every cover C... priced so that a full sortie breaks even; and their bound."""
+        1 / (T+1) (periodic: 1 / P), every cover priced so that a full sortie breaks even; and their bound."""
         inst = self.inst
         cap = sortie_cover_cap(inst)
         if cap < 1:
             return None, -math.inf
-        horizon = inst.horizon
-        w = np.full(horizon + 1, 1.0 / (horizon + 1))
-        pi = np.zeros((inst.subareas + 1, horizon + 1))
-        pi[1:, 1:horizon] = (cap + inst.charge_slots + 2) / (cap * (horizon + 1))
+        busy, slots = busy_slots(inst), cover_slots(inst)
+        w = np.full(busy, 1.0 / busy)
+        pi = dual_array(inst)
+        pi[1:, slots.start : slots.stop] = (cap + inst.charge_slots + 2) / (cap * busy)
         t = time.perf_counter()
         pr = pricer.run(pi, w, 1, self.cg_deadline)
         self.pricing_s += time.perf_counter() - t
@@ -398,7 +394,7 @@ class _Run:
         theta = min(ratios) if ratios else 0.0
         value = self.note_bound(pi, w, pr.min_rc)
         if theta < 0:
-            pi[1:, 1:horizon] += theta  # the least cover price at which no sortie prices out, if the best is exact
+            pi[1:, slots.start : slots.stop] += theta  # the least cover price at which no sortie prices out, if the best is exact
             value = max(value, self.dinkelbach(pricer, pi, w))
         return (pi, w), value
 
@@ -435,6 +431,24 @@ class _Run:
             self.master.add([f for f in ch.flights if reduced_cost(self.inst, f, duals[0], duals[1]) < -RC_TOL])
         return ch, value
 
+    def timeline(
+        self,
+        pricer: Pricer,
+        pi: np.ndarray,
+        duals: tuple[np.ndarray, np.ndarray] | None,
+        center: tuple[np.ndarray, np.ndarray] | None,
+        center_value: float,
+    ) -> tuple[tuple[np.ndarray, np.ndarray] | None, float]:
+        """One timeline step: the bound at ``pi`` (:meth:`chain_at`), and the smoothing centre,
+        moved to the dual feasible point it gives (in-out stabilisation) when its bound is the best.
+
+        Raises :class:`OutOfTimeInPricing` when the deadline passes."""
+        ch, value = self.chain_at(pricer, pi, duals)
+        feasible = chain_duals(pi, ch.ready)
+        if self.form.chain_center and feasible is not None and value > center_value:
+            return feasible, value
+        return center, center_value
+
     def dinkelbach(self, pricer: Pricer, pi: np.ndarray, w: np.ndarray) -> float:
         t = time.perf_counter()
         pr = pricer.run(pi, w, 1, self.cg_deadline)
@@ -463,7 +477,8 @@ class _Run:
             return
         theta = min(ratios)
         shifted = pi.copy()
-        shifted[1:, 1 : self.inst.horizon] += theta
+        slots = cover_slots(self.inst)
+        shifted[1:, slots.start : slots.stop] += theta
         t = time.perf_counter()
         try:
             g = pricer.run(shifted, w, self.form.columns_per_iteration, self.cg_deadline)
@@ -554,6 +569,7 @@ __all__ = [
     "chain_bound",
     "chain_duals",
     "decode",
+    "decode_periodic",
     "flight_energy_left",
     "flights_of",
     "lagrangian_bound",

@@ -1,4 +1,11 @@
-"""Sorties: the columns of the sortie formulation, and schedules split into them."""
+"""Sorties: the columns of the sortie formulation, and schedules split into them.
+
+Horizon mode: a sortie departs in slot 0..T-1 and its slots are the horizon's.
+Periodic mode (period P): a sortie is one class of a periodic schedule's
+flights, the one that departs in slot 0..P-1 of a period; its slots are counted
+on the unrolled time axis (``arrive`` may be P or more) and taken mod P in the
+master's rows (docs/formulation.md, "Periodic mode").
+"""
 
 from __future__ import annotations
 
@@ -15,7 +22,7 @@ class Flight:
     """One sortie: the move out in slot ``depart``, the move home in slot ``arrive``.
 
     ``actions`` are the (kind, src, dst) of slots ``depart..arrive``; ``covers``
-    the (subarea, slot) pairs it covers.
+    the (subarea, slot) pairs it covers (unrolled slots in periodic mode).
     """
 
     depart: int
@@ -27,12 +34,36 @@ class Flight:
         return tuple((a[1], self.depart + k) for k, a in enumerate(self.actions) if a[0] == COVER)
 
     def busy_until(self, instance: SlottedInstance) -> int:
-        """The last slot the sortie keeps its UAV busy: the arrival plus Tc charge slots, at most T."""
+        """The last slot the sortie keeps its UAV busy: the arrival plus Tc charge slots, at most T
+        in horizon mode (unrolled, uncapped in periodic mode)."""
+        if instance.mode == "periodic":
+            return self.arrive + instance.charge_slots
         return min(self.arrive + instance.charge_slots, instance.horizon)
 
 
+def cover_slots(instance: SlottedInstance) -> range:
+    """The slots with cover rows: 1..T-1 in horizon mode, 0..P-1 in periodic mode."""
+    if instance.mode == "periodic":
+        return range(instance.horizon)
+    return range(1, instance.horizon)
+
+
+def busy_slots(instance: SlottedInstance) -> int:
+    """How many busy rows (slots 0..T, or the period's 0..P-1) the master has."""
+    return instance.horizon if instance.mode == "periodic" else instance.horizon + 1
+
+
 def flights_of(schedule: Schedule) -> list[Flight]:
-    """Split a horizon schedule's rows into sorties (from each move out to the next move home)."""
+    """Split a schedule's rows into sorties (from each move out to the next move home).
+
+    Periodic mode: each successor cycle of rows is one UAV timeline that repeats
+    (its rows one after the other); every sortie departing in it is one sortie,
+    with its departure slot taken mod P and its actions followed round the
+    cycle, past slot P-1 where it wraps. A timeline that never comes home
+    covers nothing (a cover uses energy, and the drain rule) and gives none.
+    """
+    if schedule.mode == "periodic" and schedule.successor is not None:
+        return _periodic_flights(schedule)
     out: list[Flight] = []
     for m in range(schedule.rows):
         kind, src, dst = schedule.kind[m], schedule.src[m], schedule.dst[m]
@@ -49,6 +80,32 @@ def flights_of(schedule: Schedule) -> list[Flight]:
     return out
 
 
+def _periodic_flights(schedule: Schedule) -> list[Flight]:
+    period = schedule.slots
+    out: list[Flight] = []
+    for cycle in schedule.successor_cycles():
+        line = [
+            (int(schedule.kind[m][t]), int(schedule.src[m][t]), int(schedule.dst[m][t]))
+            for m in cycle
+            for t in range(period)
+        ]
+        length = len(line)
+        for d, (kind, src, _) in enumerate(line):
+            if kind != MOVE or src != 0:
+                continue
+            acts: list[Action] = [line[d]]
+            for k in range(1, length):
+                a = line[(d + k) % length]
+                acts.append(a)
+                if a[0] == MOVE and a[2] == 0:
+                    break
+            else:
+                continue  # never home within one round of the cycle: it covers nothing
+            start = d % period
+            out.append(Flight(start, start + len(acts) - 1, tuple(acts)))
+    return out
+
+
 def flight_energy_left(instance: SlottedInstance, flight: Flight) -> float:
     """The battery after the flight's last action, in the verifier's arithmetic (from E, one action at a time)."""
     b = instance.battery
@@ -57,4 +114,4 @@ def flight_energy_left(instance: SlottedInstance, flight: Flight) -> float:
     return b
 
 
-__all__ = ["Action", "Flight", "flight_energy_left", "flights_of"]
+__all__ = ["Action", "Flight", "busy_slots", "cover_slots", "flight_energy_left", "flights_of"]

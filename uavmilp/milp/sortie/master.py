@@ -10,7 +10,7 @@ from ...instance import SlottedInstance
 from ...progress import Clock
 from ...result import Termination
 from ..highs import new_highs, run, set_options, termination_of
-from .flight import Action, Flight
+from .flight import Action, Flight, busy_slots, cover_slots
 
 
 class Master:
@@ -20,23 +20,28 @@ class Master:
     is one sortie (cost 0, +1 in the cover rows it covers and the busy rows of
     the slots it keeps a UAV busy). Rows: "subarea j is covered in slot t" (= 1)
     for j = 1..N, t = 1..T-1, then "busy UAVs in slot t <= F" for t = 0..T.
-    Without a seed, one artificial column per cover row (cost ``artificial_cost``)
-    makes it feasible.
+    Periodic mode: cover rows for t = 0..P-1 and busy rows for t = 0..P-1, a
+    sortie's slots taken mod P (a sortie longer than P may have a coefficient
+    above 1 in a row). Without a seed, one artificial column per cover row (cost
+    ``artificial_cost``) makes it feasible.
     """
 
     def __init__(self, instance: SlottedInstance, threads: int | None = None, simplex_strategy: int = 4) -> None:
         self.inst = instance
-        n, horizon = instance.subareas, instance.horizon
-        self.n_cover = n * (horizon - 1)
+        n = instance.subareas
+        self.slots = cover_slots(instance)
+        self.period = instance.horizon if instance.mode == "periodic" else None
+        self.n_busy = busy_slots(instance)
+        self.n_cover = n * len(self.slots)
         self.busy0 = self.n_cover
-        self.rows = self.n_cover + horizon + 1
+        self.rows = self.n_cover + self.n_busy
         self.flights: list[Flight] = []
         self.keys: set[tuple[int, tuple[Action, ...]]] = set()
         self.artificial: list[int] = []  # column ids of artificial columns
         self.h = new_highs([] if threads is None else [("threads", threads)])
         h = self.h
-        lower = np.concatenate([np.ones(self.n_cover), np.full(horizon + 1, -math.inf)])
-        upper = np.concatenate([np.ones(self.n_cover), np.zeros(horizon + 1)])
+        lower = np.concatenate([np.ones(self.n_cover), np.full(self.n_busy, -math.inf)])
+        upper = np.concatenate([np.ones(self.n_cover), np.zeros(self.n_busy)])
         h.addRows(self.rows, lower, upper, 0, np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
         busy = np.arange(self.busy0, self.rows, dtype=np.int32)
         h.addCol(1.0, 0.0, math.inf, len(busy), busy, -np.ones(len(busy)))
@@ -46,7 +51,9 @@ class Master:
         self.columns = 1  # HiGHS columns so far
 
     def cover_row(self, j: int, t: int) -> int:
-        return (j - 1) * (self.inst.horizon - 1) + (t - 1)
+        if self.period is not None:
+            t %= self.period
+        return (j - 1) * len(self.slots) + (t - self.slots.start)
 
     def add_artificial(self, cost: float) -> None:
         for r in range(self.n_cover):
@@ -54,10 +61,16 @@ class Master:
             self.artificial.append(self.columns)
             self.columns += 1
 
-    def column_of(self, f: Flight) -> np.ndarray:
-        cov = [self.cover_row(j, t) for j, t in f.covers if 1 <= t <= self.inst.horizon - 1]
-        busy = list(range(self.busy0 + f.depart, self.busy0 + f.busy_until(self.inst) + 1))
-        return np.array(cov + busy, dtype=np.int32)
+    def column_of(self, f: Flight) -> tuple[np.ndarray, np.ndarray]:
+        """The sortie's rows and coefficients (above 1 where it wraps onto a row more than once)."""
+        if self.period is None:
+            cov = [self.cover_row(j, t) for j, t in f.covers if 1 <= t <= self.inst.horizon - 1]
+            busy = list(range(self.busy0 + f.depart, self.busy0 + f.busy_until(self.inst) + 1))
+            return np.array(cov + busy, dtype=np.int32), np.ones(len(cov) + len(busy))
+        cov = [self.cover_row(j, t) for j, t in f.covers]
+        busy = [self.busy0 + t % self.period for t in range(f.depart, f.busy_until(self.inst) + 1)]
+        rows, counts = np.unique(np.array(cov + busy, dtype=np.int32), return_counts=True)
+        return rows.astype(np.int32), counts.astype(float)
 
     def add(self, flights: list[Flight] | tuple[Flight, ...]) -> int:
         """Add the flights not yet in the master; returns how many were new."""
@@ -69,17 +82,19 @@ class Master:
                 new.append(f)
         if not new:
             return 0
-        idx = [self.column_of(f) for f in new]
-        starts = np.cumsum([0] + [len(i) for i in idx[:-1]]).astype(np.int32)
-        ind = np.concatenate(idx).astype(np.int32)
+        cols = [self.column_of(f) for f in new]
+        starts = np.cumsum([0] + [len(i) for i, _ in cols[:-1]]).astype(np.int32)
+        ind = np.concatenate([i for i, _ in cols]).astype(np.int32)
+        val = np.concatenate([v for _, v in cols])
         k = len(new)
-        self.h.addCols(k, np.zeros(k), np.zeros(k), np.full(k, math.inf), len(ind), starts, ind, np.ones(len(ind)))
+        self.h.addCols(k, np.zeros(k), np.zeros(k), np.full(k, math.inf), len(ind), starts, ind, val)
         self.flights.extend(new)
         self.columns += k
         return k
 
     def solve_lp(self, time_limit_s: float, central: bool = False) -> tuple[float, np.ndarray, np.ndarray] | None:
-        """(objective, cover duals (N+1, T+1), busy prices w (T+1,)) or None if the LP did not finish.
+        """(objective, cover duals (N+1, T+1), busy prices w (T+1,)) or None if the LP did not finish
+        (periodic mode: (N+1, P) and (P,)).
 
         ``central``: HiGHS's interior point method without crossover, whose duals lie inside the
         optimal dual face instead of at one of its vertices (the master is highly degenerate)."""
@@ -95,9 +110,8 @@ class Master:
         if not finished or termination_of(h.getModelStatus()) != Termination.OPTIMAL:
             return None
         y = np.asarray(h.getSolution().row_dual, dtype=float)
-        n, horizon = self.inst.subareas, self.inst.horizon
-        pi = np.zeros((n + 1, horizon + 1))
-        pi[1:, 1:horizon] = y[: self.n_cover].reshape(n, horizon - 1)
+        pi = dual_array(self.inst)
+        pi[1:, self.slots.start : self.slots.stop] = y[: self.n_cover].reshape(self.inst.subareas, len(self.slots))
         # HiGHS: reduced cost = c - A^T y; a binding <= row of a minimisation has y <= 0.
         w = np.maximum(0.0, -y[self.busy0 :])
         return float(h.getInfo().objective_function_value), pi, w
@@ -109,8 +123,18 @@ class Master:
         return bool(x[self.artificial].max() > 1e-9)
 
 
+def dual_array(instance: SlottedInstance) -> np.ndarray:
+    """Zero cover duals: (N+1, T+1) in horizon mode, (N+1, P) in periodic mode (slots mod P)."""
+    return np.zeros((instance.subareas + 1, busy_slots(instance)))
+
+
 def reduced_cost(instance: SlottedInstance, flight: Flight, pi: np.ndarray, w: np.ndarray) -> float:
-    """A sortie's reduced cost: the busy prices of the slots it keeps a UAV busy minus its cover duals."""
+    """A sortie's reduced cost: the busy prices of the slots it keeps a UAV busy minus its cover duals
+    (periodic mode: slots mod P, a slot counted as often as the sortie passes it)."""
+    if instance.mode == "periodic":
+        p = instance.horizon
+        busy = float(sum(w[t % p] for t in range(flight.depart, flight.busy_until(instance) + 1)))
+        return busy - float(sum(pi[j, t % p] for j, t in flight.covers))
     busy = float(np.sum(w[flight.depart : flight.busy_until(instance) + 1]))
     return busy - float(sum(pi[j, t] for j, t in flight.covers))
 
@@ -123,15 +147,16 @@ def lagrangian_bound(
     For cover duals ``pi`` (any sign), busy prices ``w >= 0`` and ``rho`` no more
     than rc_s / |covers(s)| for every covering sortie s: F* >= sum(pi) +
     N (T-1) rho + (1 - sum(w)) F*, where the last term is bounded with
-    ``lower <= F* <= upper``.
+    ``lower <= F* <= upper``. Periodic mode: N P cover rows, and a sortie's
+    covers counted with multiplicity (the master's coefficients), so the same holds.
     """
-    n, horizon = instance.subareas, instance.horizon
+    n, slots = instance.subareas, cover_slots(instance)
     total_w = float(np.sum(w))
     slack = 1.0 - total_w
     f_ref = lower if slack >= 0 else upper
     if slack < 0 and not math.isfinite(upper):
         return -math.inf
-    return float(np.sum(pi[1:, 1:horizon])) + n * (horizon - 1) * min(rho, 0.0) + slack * f_ref
+    return float(np.sum(pi[1:, slots.start : slots.stop])) + n * len(slots) * min(rho, 0.0) + slack * f_ref
 
 
 def chain_bound(instance: SlottedInstance, pi: np.ndarray, chain_value: float, lower: float, upper: float) -> float:
@@ -172,4 +197,4 @@ def chain_duals(pi: np.ndarray, ready: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return pi / -h, w
 
 
-__all__ = ["Master", "chain_bound", "chain_duals", "lagrangian_bound", "reduced_cost"]
+__all__ = ["Master", "chain_bound", "chain_duals", "dual_array", "lagrangian_bound", "reduced_cost"]

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...energy import tolerance
+from ...bounds import sortie_cover_cap
+from ...energy import slots_upper, tolerance
 from ...instance import SlottedInstance
 from ...schedule import COVER, MOVE
 from .flight import Action, Flight
@@ -55,6 +56,30 @@ class OutOfTimeInPricing(Exception):
     """The deadline passed while pricing (the run has no valid answer for this iteration)."""
 
 
+def sortie_length_bound(instance: SlottedInstance) -> int:
+    """The most slots (move out to move home) a sortie needs in periodic mode (docs/formulation.md).
+
+    Every action between the move out and the move home is a cover or a move between subareas. When
+    both cost energy, the battery bounds their number. A move between subareas may cost 0, and then a
+    UAV can wander as long as it likes; but a run of N P or more such moves visits one subarea twice
+    a whole number of periods apart, and cutting the moves in between leaves a sortie with the same
+    covers, mod P, busy in fewer slots, at least as much battery at every step: the longer one is
+    dominated in the master and in every bound, and need not be priced. With at most C covers (the
+    cover cap), an undominated sortie has at most C + (C + 1)(N P - 1) actions between.
+    """
+    n, e = instance.subareas, float(instance.battery)
+    mv = np.asarray(instance.move, dtype=float)
+    cap = sortie_cover_cap(instance)
+    if cap < 1:
+        return 2
+    between = mv[1:, 1:][~np.eye(n, dtype=bool)]  # moves between subareas (none when N = 1)
+    cheapest = min([float(np.min(instance.cover[1:]))] + ([float(between.min())] if between.size else []))
+    if cheapest > 0:
+        budget = e - float(mv[0, 1:].min()) - float(mv[1:, 0].min())
+        return 2 + max(0, slots_upper(budget, cheapest, e))
+    return 2 + cap + (cap + 1) * (n * instance.horizon - 1)
+
+
 class Pricer:
     """Resource-constrained shortest paths over (location, slot) for one instance.
 
@@ -68,10 +93,9 @@ class Pricer:
     """
 
     def __init__(self, instance: SlottedInstance) -> None:
-        if instance.mode != "horizon":
-            raise ValueError("the sortie pricing is for horizon mode")
         self.inst = instance
         self.n, self.horizon, self.tc = instance.subareas, instance.horizon, instance.charge_slots
+        self.period = instance.horizon if instance.mode == "periodic" else None
         self.full = float(instance.battery)
         self.eps = tolerance(instance.battery)
         self.cover = np.asarray(instance.cover, dtype=float)
@@ -89,6 +113,10 @@ class Pricer:
             step[j, j - 1] = self.cover[j]
         self.step = step
         self.depart_b = self.full - self.move[0, 1:]
+        # The last slot a sortie can fly home in: T, or in periodic mode (departures in 0..P-1, time
+        # unrolled) P - 1 + the longest sortie that needs pricing minus one.
+        self.max_length = None if self.period is None else sortie_length_bound(instance)
+        self.last = self.horizon if self.max_length is None else self.horizon + self.max_length - 2
 
     def chain(self, cover_dual: np.ndarray, deadline: float = math.inf) -> Chain:
         """The best whole-horizon timeline of one UAV: min over chains of sorties of −Σ π covered.
@@ -101,6 +129,8 @@ class Pricer:
         the same as in :meth:`run` (the start cost is part of the label's cost),
         so the value is exact.
         """
+        if self.period is not None:
+            raise ValueError("the timeline pricing is for horizon mode")
         t0 = time.perf_counter()
         ready = np.zeros(self.horizon + 2)  # ready[t]: best cost of a chain whose UAV can depart in slot t
         came = [(-1, -1, -1)] * (self.horizon + 2)  # how ready[t] was reached: (arrival slot, label, from slot)
@@ -126,9 +156,11 @@ class Pricer:
         Parameters
         ----------
         cover_dual
-            (N+1, T+1): the dual of "subarea j is covered in slot t" (0 where there is no row).
+            (N+1, T+1): the dual of "subarea j is covered in slot t" (0 where there is no row);
+            periodic mode (N+1, P), looked up mod P.
         busy_w
-            (T+1,): the price of one busy UAV in slot t (minus the busy row's dual, >= 0).
+            (T+1,): the price of one busy UAV in slot t (minus the busy row's dual, >= 0);
+            periodic mode (P,), looked up mod P.
         limit
             Return at most this many negative reduced cost sorties, the most negative first,
             at most ``per_key`` of them per arrival slot and last subarea.
@@ -171,11 +203,21 @@ class Pricer:
     ) -> tuple[tuple[list[np.ndarray], list[np.ndarray]], int]:
         """The labelling pass over time. ``ready`` None: every departure starts at cost w_t and the
         sorties ending in each slot go to ``ends``; else chain mode (:meth:`chain`, w = 0)."""
-        n, horizon = self.n, self.horizon
+        n, horizon, last = self.n, self.horizon, self.last
         w = np.asarray(busy_w, dtype=float)
+        if self.period is not None:
+            # Periodic mode: one time axis unrolled from slot 0, departures in 0..P-1, every slot's
+            # duals those of its slot mod P; labels at one (location, slot) node still share every
+            # continuation, so dominance stays exact.
+            ext = np.arange(last + self.tc + 2) % self.period
+            w = w[ext]
+            cover_dual = np.asarray(cover_dual, dtype=float)[:, ext]
         csum = np.concatenate([[0.0], np.cumsum(w)])
-        # Charging after an arrival in slot t keeps the UAV busy in t+1..min(t+Tc, T).
-        tail = np.array([csum[min(t + self.tc, horizon) + 1] - csum[t + 1] for t in range(horizon + 1)])
+        # Charging after an arrival in slot t keeps the UAV busy in t+1..min(t+Tc, T) (periodic: t+Tc).
+        cap = horizon if self.period is None else last + self.tc
+        tail = np.array([csum[min(t + self.tc, cap) + 1] - csum[t + 1] for t in range(last + 1)])
+        departs = horizon if self.period is None else self.period  # departure slots 0..departs-1
+        covers = range(1, horizon) if self.period is None else range(last + 1)
         dests = np.arange(1, n + 1)
         store_b: list[np.ndarray] = []
         store_loc: list[np.ndarray] = []
@@ -187,7 +229,7 @@ class Pricer:
         store_loc.append(loc)
         store_par.append(loc)
         labels = 0
-        for t in range(horizon + 1):
+        for t in range(last + 1):
             if time.perf_counter() > deadline:
                 raise OutOfTimeInPricing
             if ready is not None and came is not None and t > 0 and ready[t - 1] < ready[t]:
@@ -206,18 +248,23 @@ class Pricer:
                     ends[1].append(idx)
                     ends[2].append(c[idx] + w[t] + tail[t])
                     ends[3].append(loc[idx])
-            if t == horizon:
+            if t == last or (t >= departs and not len(b)):
                 break
             # Candidates at the start of slot t + 1: departures, then every label's cover or move.
-            cand_b = [self.depart_b]
-            cand_c = [np.full(n, w[t] if ready is None else ready[t])]
-            cand_k = [dests]
-            cand_p = [np.full(n, -1, dtype=np.int64)]
+            cand_b: list[np.ndarray] = []
+            cand_c: list[np.ndarray] = []
+            cand_k: list[np.ndarray] = []
+            cand_p: list[np.ndarray] = []
+            if t < departs:
+                cand_b.append(self.depart_b)
+                cand_c.append(np.full(n, w[t] if ready is None else ready[t]))
+                cand_k.append(dests)
+                cand_p.append(np.full(n, -1, dtype=np.int64))
             if len(b):
                 nb = b[:, None] - self.step[loc]
                 nc = np.repeat((c + w[t])[:, None], n, axis=1)
                 rows = np.arange(len(b))
-                if 1 <= t <= horizon - 1:
+                if t in covers:
                     nc[rows, loc - 1] -= cover_dual[loc, t]
                 else:
                     nb[rows, loc - 1] = -math.inf
@@ -272,4 +319,4 @@ class Pricer:
         return Flight(t - 1, t_end, tuple(acts))
 
 
-__all__ = ["RC_TOL", "Chain", "OutOfTimeInPricing", "Pricer", "Pricing"]
+__all__ = ["RC_TOL", "Chain", "OutOfTimeInPricing", "Pricer", "Pricing", "sortie_length_bound"]
