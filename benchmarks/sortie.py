@@ -2,6 +2,7 @@
 
     python benchmarks/sortie.py [--time-limit 600] [--open-time-limit 300] [--sections 1,2,3]
     python benchmarks/sortie.py --sections 3 --exact-scale [--family-time-limit 120] [--only line]
+    python benchmarks/sortie.py --sections 3 --exact-scale --periodic [--family-time-limit 120]
 
 1. ``instances/paper-4x4.json`` (Table II, discretised: 16 subareas, T = 193):
    the column generation's LP value (when pricing closes), its Lagrangian bound,
@@ -18,7 +19,9 @@
    this process, both on one HiGHS thread. ``--exact-scale``: every slotted
    family of ``benchmarks/exact_scale.py`` (its ``instances()``); an instance
    whose network LP does not finish within ``--family-time-limit`` is skipped
-   and named.
+   and named. ``--periodic``: the same in periodic mode (the three families at
+   P = 36, or with ``--exact-scale`` every periodic family, ``instances(periodic=True)``:
+   P = 24 and 36); ``equal`` says whether the two LP values agree to 1e-6.
 
 Every schedule is verified. Times are wall-clock seconds on the machine that ran them.
 """
@@ -103,19 +106,23 @@ def open_rows(time_limit_s: float, verbose: bool) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def families(time_limit_s: float, exact_scale: bool = False, only: str | None = None) -> pd.DataFrame:
-    """Sortie LP against network LP; ``exact_scale``: every slotted family of benchmarks/exact_scale.py."""
+def families(
+    time_limit_s: float, exact_scale: bool = False, only: str | None = None, periodic: bool = False
+) -> pd.DataFrame:
+    """Sortie LP against network LP; ``exact_scale``: every slotted family of benchmarks/exact_scale.py;
+    ``periodic``: in periodic mode."""
     rows = []
+    mode = "periodic" if periodic else "horizon"
     if exact_scale:
         sys.path.insert(0, str(ROOT / "benchmarks"))
         from exact_scale import instances
 
-        cases = instances(only)
+        cases = instances(only, periodic=periodic)
     else:
         cases = [
-            generate("line", n=6, horizon=36),
-            generate("grid", rows=3, cols=3, horizon=36),
-            generate("random", n=8, seed=1, horizon=36),
+            generate("line", n=6, horizon=36, mode=mode),
+            generate("grid", rows=3, cols=3, horizon=36, mode=mode),
+            generate("random", n=8, seed=1, horizon=36, mode=mode),
         ]
     for inst in cases:
         t0 = time.perf_counter()
@@ -150,6 +157,7 @@ def families(time_limit_s: float, exact_scale: bool = False, only: str | None = 
                 "|diff|": None
                 if net_lp is None or out.lp_value is None
                 else float(f"{abs(net_lp - out.lp_value):.2g}"),
+                "equal": None if out.lp_value is None else abs(net_lp - out.lp_value) <= 1e-6,
             }
         )
     return pd.DataFrame(rows)
@@ -170,6 +178,7 @@ def main() -> None:
         "finish within --family-time-limit is skipped",
     )
     ap.add_argument("--only", default=None, help="with --exact-scale: instances whose name starts with this")
+    ap.add_argument("--periodic", action="store_true", help="section 3 in periodic mode (the periodic families)")
     args = ap.parse_args()
     sections = {int(s) for s in args.sections.split(",")}
     pd.set_option("display.width", 250)
@@ -182,14 +191,16 @@ def main() -> None:
         print("## 2. the open rows of figs. 4 and 6\n")
         print(open_rows(args.open_time_limit, args.verbose).to_string(index=False), "\n", flush=True)
     if 3 in sections:
-        print("## 3. sortie LP against the network LP (exact_scale.py families)\n")
-        table = families(args.family_time_limit, args.exact_scale, args.only)
+        mode = "periodic" if args.periodic else "horizon"
+        print(f"## 3. sortie LP against the network LP (exact_scale.py families, {mode} mode)\n")
+        table = families(args.family_time_limit, args.exact_scale, args.only, args.periodic)
         print(table.to_string(index=False), flush=True)
-        if args.exact_scale:
+        if args.exact_scale or args.periodic:
             both = table.dropna(subset=["|diff|"]) if "|diff|" in table else table.iloc[:0]
             worst = float(both["|diff|"].max()) if len(both) else math.nan
             print(
-                f"\n{len(both)} of {len(table)} instances compared; largest |diff| {worst:.2g}; "
+                f"\n{len(both)} of {len(table)} instances compared, {int(both['equal'].sum()) if len(both) else 0} "
+                f"equal to 1e-6; largest |diff| {worst:.2g}; "
                 f"median time ratio sortie/network {both['ratio'].median() if len(both) else math.nan:.2f}",
                 flush=True,
             )

@@ -268,12 +268,13 @@ def test_no_resolution_gives_a_bound_above_the_optimum(inst, resolution):
         assert r.uavs == exact
 
 
-def test_when_the_exact_network_does_not_fit_the_sortie_model_runs_at_exact_energies():
-    # A memory limit just below the exact network's arcs: horizon mode runs the sortie model
-    # (no energy states to enumerate); periodic mode, which it does not take, coarsens the
-    # energies to the finest step that fits and solves the relaxed and conservative models.
+def test_when_the_exact_network_does_not_fit_the_sortie_model_runs_at_exact_energies(monkeypatch):
+    # A memory limit just below the exact network's arcs: both modes run the sortie model
+    # (no energy states to enumerate); where it refuses an instance, the energies are coarsened
+    # to the finest step that fits and the relaxed and conservative models are solved.
     from uavmilp.milp.aggregated import BYTES_PER_ARC
     from uavmilp.milp.network import build_network, choose_resolution
+    from uavmilp.milp.sortie import Sortie
 
     inst = SlottedInstance(
         2, 10, 7.3, (0.0, 1.1, 0.7), ((0.0, 1.3, 0.9), (1.3, 0.0, 0.45), (0.9, 0.45, 0.0)), 1, name="non-grid"
@@ -287,8 +288,15 @@ def test_when_the_exact_network_does_not_fit_the_sortie_model_runs_at_exact_ener
     assert r.verified and r.uavs >= exact.uavs and r.bound <= exact.uavs
 
     periodic = inst.with_changes(mode="periodic", name="non-grid-periodic")
+    p_exact = solve_milp(periodic, MilpParams(force=True))
     p_arcs = build_network(periodic).arcs // 2
-    p = solve_milp(periodic, MilpParams(force=True, memory_limit_gb=p_arcs * BYTES_PER_ARC / 1e9))
+    p_limit = p_arcs * BYTES_PER_ARC / 1e9
+    p = solve_milp(periodic, MilpParams(force=True, memory_limit_gb=p_limit))
+    assert p.stats.formulation == "sortie" and any("the sortie model ran instead" in n for n in p.stats.notes)
+    assert p.verified and p.uavs >= p_exact.uavs and p.bound <= p_exact.uavs
+
+    monkeypatch.setattr(Sortie, "unsupported", lambda self, instance, params=None: "refused for this test")
+    p = solve_milp(periodic, MilpParams(force=True, memory_limit_gb=p_limit))
     step = choose_resolution(periodic, p_arcs)
     assert step is not None and step in [0.7 / 2**k for k in range(7)]
     assert p.stats.resolution_auto and p.stats.resolution == pytest.approx(step)

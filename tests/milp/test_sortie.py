@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from uavmilp import SlottedInstance, instance_from_dict, solve, uniform_instance, verify
+from uavmilp import MilpParams, SlottedInstance, instance_from_dict, solve, uniform_instance, verify
 from uavmilp.bounds import combinatorial_bound, sortie_cover_cap, uav_cover_capacity
 from uavmilp.energy import tolerance
 from uavmilp.generate import generate
@@ -17,6 +17,7 @@ from uavmilp.milp.aggregated import matrix_from_network
 from uavmilp.milp.highs import lp_bound
 from uavmilp.milp.network import build_network
 from uavmilp.milp.sortie import Flight, Master, Pricer, Sortie, decode, flight_energy_left, flights_of
+from uavmilp.milp.sortie.pricing import sortie_length_bound
 from uavmilp.progress import Clock, silent
 from uavmilp.schedule import COVER, MOVE
 
@@ -151,12 +152,88 @@ def test_time_limit_is_respected():
         assert out.bound <= warm.fleet
 
 
-def test_periodic_mode_is_refused_with_a_reason():
-    inst = uniform_instance(2, 8, 5, 1, 1, 1, mode="periodic")
-    form = Sortie()
-    assert form.unsupported(inst) is not None
-    out = form.solve(inst, fleet_bound=3, warm=None, time_limit_s=5, progress=silent())
-    assert out.schedule is None and out.bound is None and "horizon" in out.message
+PERIODIC = [
+    generate("line", n=3, horizon=8, mode="periodic"),
+    generate("grid", rows=2, cols=2, horizon=8, mode="periodic"),
+    uniform_instance(2, 9, 4.5, 1.5, 0.75, 0, mode="periodic"),  # Tc = 0
+    uniform_instance(1, 3, 10, 1, 1, 1, mode="periodic"),  # sorties longer than the period wrap
+]
+
+
+@pytest.mark.parametrize("inst", PERIODIC, ids=lambda i: i.name)
+def test_periodic_sortie_lp_equals_the_network_lp(inst):
+    warm, out = _run(inst)
+    assert out.closed and out.lp_value == pytest.approx(_network_lp(inst), abs=1e-6)
+    assert out.bound is not None and out.bound <= warm.fleet
+    assert out.lagrangian_bound is not None and out.lagrangian_bound <= out.lp_value + 1e-6
+    assert out.chain_bound is None  # the timeline bound is horizon mode's only
+    assert out.schedule is not None and verify(inst, out.schedule).ok
+
+
+def test_periodic_lp_without_a_warm_start():
+    inst = uniform_instance(1, 3, 10, 1, 1, 1, mode="periodic")
+    out = Sortie(stop_at_upper=False).solve(inst, fleet_bound=2, warm=None, time_limit_s=30, progress=silent())
+    assert out.closed and out.lp_value == pytest.approx(1.375)
+    assert out.schedule is not None and verify(inst, out.schedule).ok and out.schedule.fleet == 2
+
+
+@pytest.mark.parametrize("inst", PERIODIC, ids=lambda i: i.name)
+def test_periodic_decode_round_trip(inst):
+    warm = solve(inst, "spares").schedule
+    flights = flights_of(warm)
+    assert flights and all(0 <= f.depart < inst.horizon for f in flights)
+    s = decode(inst, flights)
+    report = verify(inst, s)
+    assert report.ok, report.violations[:3]
+    assert s.fleet <= warm.fleet
+    key = lambda f: (f.depart, f.actions)  # noqa: E731
+    assert sorted(flights_of(s), key=key) == sorted(flights, key=key)
+
+
+def test_periodic_decode_wraps_a_sortie_longer_than_the_period():
+    # P = 2, one subarea: one sortie covers slots 1 and 2 (= 0 mod 2) and is busy in 0..4 with
+    # its charge slot, so at slot 0 two earlier copies are still in progress (covering, charging).
+    inst = uniform_instance(1, 2, 10, 1, 1, 1, mode="periodic")
+    long = Flight(0, 3, ((MOVE, 0, 1), (COVER, 1, 0), (COVER, 1, 0), (MOVE, 1, 0)))
+    s = decode(inst, [long])
+    assert verify(inst, s).ok
+    assert s.rows == s.fleet == 3  # busy slots 0, 2, 4 fall on slot 0 of the cycle
+    assert s.initial is not None
+    assert sorted((st.location, st.battery, st.charge_done) for st in s.initial) == [
+        (0, 6.0, 0),  # home, one charge slot owed
+        (0, 10.0, None),  # full at the station: it departs in slot 0
+        (1, 8.0, None),  # covering
+    ]
+    assert flights_of(s) == [long]
+
+
+def test_periodic_coverage_needs_every_slot_so_the_decode_of_too_few_flights_fails_the_verifier():
+    inst = uniform_instance(1, 4, 10, 1, 1, 1, mode="periodic")
+    s = decode(inst, [Flight(0, 3, ((MOVE, 0, 1), (COVER, 1, 0), (COVER, 1, 0), (MOVE, 1, 0)))])
+    assert set(verify(inst, s).by_rule()) == {"coverage"}
+
+
+def test_periodic_sortie_length_bound_with_free_moves():
+    """Moves between subareas may cost 0: a sortie can wander as long as it likes, and the
+    pricing stops at C + (C + 1)(N P - 1) actions between the move out and home (docs/formulation.md)."""
+    move = [[0, 1, 1], [1, 0, 0], [1, 0, 0]]
+    inst = SlottedInstance(2, 4, 3.0, [0, 1, 1], move, 1, name="free-moves", mode="periodic")
+    c = sortie_cover_cap(inst)
+    assert c == 1 and sortie_length_bound(inst) == 2 + c + (c + 1) * (2 * 4 - 1)
+    _, out = _run(inst)
+    assert out.closed and out.lp_value == pytest.approx(_network_lp(inst), abs=1e-6)
+    # With positive costs the battery bounds the length: E = 10, out and home 1, covers 1 -> 8 between.
+    assert sortie_length_bound(uniform_instance(2, 4, 10, 1, 1, 1, mode="periodic")) == 10
+
+
+def test_periodic_instance_solved_optimal_by_the_sortie_model_agrees_with_aggregated():
+    inst = generate("line", n=2, horizon=5, mode="periodic")
+    assert combinatorial_bound(inst) == 3
+    sortie = solve(inst, "milp", MilpParams(formulation="sortie", time_limit_s=30, threads=1))
+    aggregated = solve(inst, "milp", MilpParams(formulation="aggregated", time_limit_s=30, threads=1))
+    assert sortie.status == aggregated.status == "optimal"
+    assert sortie.uavs == aggregated.uavs == 4 and sortie.verified
+    assert sortie.bound == 4 and sortie.bound_source == "sortie_lp"  # the LP proves it, not the capacity
 
 
 def test_the_master_time_limit_counts_from_now_not_from_its_first_run():

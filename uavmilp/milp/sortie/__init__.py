@@ -23,8 +23,9 @@ schedules, never bounds.
 Periodic mode: the same model on the cycle (cover and busy rows for slots
 0..P-1, sorties departing in 0..P-1 and wrapping mod P), the LP and the
 Lagrangian bounds as in horizon mode; the UAV-timeline bound is horizon mode's
-only (docs/formulation.md, "Periodic mode"). Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`,
-:mod:`.profile` (time-profile duals for the timeline bound).
+only (docs/formulation.md, "Periodic mode"). Modules: :mod:`.flight` (the
+columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`, :mod:`.profile`
+(time-profile duals for the timeline bound).
 """
 
 from __future__ import annotations
@@ -42,8 +43,7 @@ from ...instance import SlottedInstance
 from ...progress import Clock, Progress
 from ...schedule import Schedule
 from ..highs import ceil_bound, set_start, solve_mip
-from .decode import decode
-from .decode import decode_periodic
+from .decode import decode, decode_periodic
 from .flight import Flight, busy_slots, cover_slots, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost
 from .pricing import RC_TOL, Chain, OutOfTimeInPricing, Pricer, Pricing
@@ -394,7 +394,9 @@ class _Run:
         theta = min(ratios) if ratios else 0.0
         value = self.note_bound(pi, w, pr.min_rc)
         if theta < 0:
-            pi[1:, slots.start : slots.stop] += theta  # the least cover price at which no sortie prices out, if the best is exact
+            pi[1:, slots.start : slots.stop] += (
+                theta  # the least cover price at which no sortie prices out, if the best is exact
+            )
             value = max(value, self.dinkelbach(pricer, pi, w))
         return (pi, w), value
 

@@ -53,7 +53,7 @@ def decode_periodic(instance: SlottedInstance, flights: list[Flight]) -> Schedul
     The rows idle at the end of the period go to the rows idle at its start (both full at the
     station; there are as many, since the cycle is periodic).
     """
-    period, tc = instance.horizon, instance.charge_slots
+    period = instance.horizon
     builder = ScheduleBuilder(period)
     start_of: dict[tuple[int, int], int] = {}  # (flight index, copy k >= 1) -> its row at slot 0
     initial: list[UavState] = []
@@ -124,8 +124,6 @@ def _state_at(instance: SlottedInstance, f: Flight, q: int) -> UavState:
         here = c if kind == MOVE else a
     done = None if q < len(f.actions) else q - len(f.actions)
     return UavState(int(here), b, done)
-
-
 
 
 __all__ = ["decode", "decode_periodic"]
