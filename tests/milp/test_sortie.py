@@ -16,7 +16,16 @@ from uavmilp.generate import generate
 from uavmilp.milp.aggregated import matrix_from_network
 from uavmilp.milp.highs import lp_bound
 from uavmilp.milp.network import build_network
-from uavmilp.milp.sortie import Flight, Master, Pricer, Sortie, decode, flight_energy_left, flights_of
+from uavmilp.milp.sortie import (
+    Flight,
+    Master,
+    Pricer,
+    Sortie,
+    decode,
+    flight_energy_left,
+    flights_of,
+    reduced_cost,
+)
 from uavmilp.milp.sortie.pricing import sortie_length_bound
 from uavmilp.progress import Clock, silent
 from uavmilp.schedule import COVER, MOVE
@@ -168,6 +177,30 @@ def test_periodic_sortie_lp_equals_the_network_lp(inst):
     assert out.lagrangian_bound is not None and out.lagrangian_bound <= out.lp_value + 1e-6
     assert out.chain_bound is None  # the timeline bound is horizon mode's only
     assert out.schedule is not None and verify(inst, out.schedule).ok
+
+
+def test_periodic_reduced_costs_are_the_column_duals_and_the_pricing_costs():
+    """Slots mod P, a row counted as often as a sortie passes it: the master's coefficients, the
+    reduced cost and the pricing's cost agree, for a sortie longer than the period too."""
+    inst = uniform_instance(1, 3, 10, 1, 1, 1, mode="periodic")
+    long = Flight(2, 8, ((MOVE, 0, 1), *[(COVER, 1, 0)] * 5, (MOVE, 1, 0)))  # covers 3..7, busy 2..9
+    flights = [*flights_of(solve(inst, "spares").schedule), long]
+    m = Master(inst)
+    m.add(flights)
+    rows, coef = m.column_of(long)
+    assert sorted(zip(rows.tolist(), coef.tolist())) == [(0, 2.0), (1, 2.0), (2, 1.0), (3, 3.0), (4, 2.0), (5, 3.0)]
+    lp = m.solve_lp(math.inf)
+    assert lp is not None
+    _, pi, w = lp
+    assert pi.shape == (2, 3) and w.shape == (3,)
+    col_dual = np.asarray(m.h.getSolution().col_dual)
+    for k, f in enumerate(flights):
+        assert reduced_cost(inst, f, pi, w) == pytest.approx(col_dual[k + 1], abs=1e-7)
+    pr = Pricer(inst).run(pi + 0.3, w, 50, per_key=3)  # duals off the optimum: sorties price out
+    assert max(f.arrive for f in pr.flights) >= 2 * inst.horizon  # wrapping sorties are priced
+    for f, rc in zip(pr.flights, pr.rcs, strict=True):
+        assert 0 <= f.depart < inst.horizon
+        assert reduced_cost(inst, f, pi + 0.3, w) == pytest.approx(rc, abs=1e-9)
 
 
 def test_periodic_lp_without_a_warm_start():
