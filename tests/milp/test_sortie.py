@@ -203,6 +203,53 @@ def test_periodic_reduced_costs_are_the_column_duals_and_the_pricing_costs():
         assert reduced_cost(inst, f, pi + 0.3, w) == pytest.approx(rc, abs=1e-9)
 
 
+def _brute_min_rc(inst: SlottedInstance, pi: np.ndarray, w: np.ndarray, max_len: int) -> float:
+    """The least reduced cost over every sortie of at most ``max_len`` slots, by enumeration."""
+    p, tc, eps = inst.horizon, inst.charge_slots, tolerance(inst.battery)
+    best = math.inf
+
+    def go(loc: int, b: float, t: int, cost: float, length: int) -> None:
+        nonlocal best
+        home = b - float(inst.move[loc, 0])
+        if home >= -eps:  # fly home in slot t, then Tc charge slots
+            best = min(best, cost + w[t % p] + sum(w[(t + k) % p] for k in range(1, tc + 1)))
+        if length + 1 >= max_len:
+            return
+        if b - float(inst.cover[loc]) >= -eps:
+            go(loc, b - float(inst.cover[loc]), t + 1, cost + w[t % p] - pi[loc, t % p], length + 1)
+        for j in range(1, inst.subareas + 1):
+            if j != loc and b - float(inst.move[loc, j]) >= -eps:
+                go(j, b - float(inst.move[loc, j]), t + 1, cost + w[t % p], length + 1)
+
+    for d in range(p):
+        for j in range(1, inst.subareas + 1):
+            go(j, inst.battery - float(inst.move[0, j]), d + 1, float(w[d]), 1)
+    return best
+
+
+@pytest.mark.parametrize(
+    "inst",
+    [
+        SlottedInstance(2, 3, 4.0, [0, 1, 1.5], [[0, 1, 1], [1, 0, 0.5], [1, 0.5, 0]], 1, mode="periodic"),
+        SlottedInstance(2, 2, 3.0, [0, 1, 1], [[0, 1, 1], [1, 0, 0], [1, 0, 0]], 1, mode="periodic"),  # free moves
+    ],
+    ids=["costly-moves", "free-moves"],
+)
+def test_periodic_pricing_is_exact_against_enumeration(inst):
+    """The least reduced cost the pricing finds is the least over every sortie, also over sorties
+    longer than ``sortie_length_bound`` (enumerated four slots past it)."""
+    rng = np.random.default_rng(7)
+    bound = sortie_length_bound(inst)
+    pricer = Pricer(inst)
+    for _ in range(5):
+        pi = np.zeros((inst.subareas + 1, inst.horizon))
+        pi[1:] = rng.uniform(-0.5, 1.5, (inst.subareas, inst.horizon))
+        w = rng.uniform(0.0, 0.6, inst.horizon)
+        got = pricer.run(pi, w, 10).min_rc
+        assert got == pytest.approx(_brute_min_rc(inst, pi, w, bound), abs=1e-9)
+        assert _brute_min_rc(inst, pi, w, bound + 4) >= got - 1e-9
+
+
 def test_periodic_lp_without_a_warm_start():
     inst = uniform_instance(1, 3, 10, 1, 1, 1, mode="periodic")
     out = Sortie(stop_at_upper=False).solve(inst, fleet_bound=2, warm=None, time_limit_s=30, progress=silent())
