@@ -201,3 +201,18 @@ def test_sigint_ends_a_milp_solve_with_status_interrupted_and_exit_130(tmp_path)
     result = json.loads(stdout)
     assert result["status"] == "interrupted" and result["verified"] and result["bound"] >= 11
     assert read_schedule(out).fleet == result["uavs"]  # written whole
+
+
+def test_formulation_sortie_solves_a_periodic_instance(tmp_path, capsys):
+    inst = tmp_path / "line-2-P5.json"
+    assert main(["generate", "line", "--n", "2", "--horizon", "5", "--mode", "periodic", "-o", str(inst)]) == 0
+    capsys.readouterr()
+    answers = {}
+    for form in ("sortie", "aggregated"):
+        argv = ["solve", inst, "--method", "milp", "--formulation", form, "--threads", "1", "--time-limit", "30"]
+        code, out, _ = run(capsys, *argv, "--json")
+        assert code == 0
+        answers[form] = json.loads(out)
+    assert answers["sortie"]["status"] == answers["aggregated"]["status"] == "optimal"
+    assert answers["sortie"]["uavs"] == answers["aggregated"]["uavs"] == 4
+    assert answers["sortie"]["bound_source"] == "sortie_lp"
