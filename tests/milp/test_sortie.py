@@ -9,14 +9,24 @@ import math
 import numpy as np
 import pytest
 
-from uavmilp import SlottedInstance, instance_from_dict, solve, uniform_instance, verify
+from uavmilp import MilpParams, SlottedInstance, instance_from_dict, solve, uniform_instance, verify
 from uavmilp.bounds import combinatorial_bound, sortie_cover_cap, uav_cover_capacity
 from uavmilp.energy import tolerance
 from uavmilp.generate import generate
 from uavmilp.milp.aggregated import matrix_from_network
 from uavmilp.milp.highs import lp_bound
 from uavmilp.milp.network import build_network
-from uavmilp.milp.sortie import Flight, Master, Pricer, Sortie, decode, flight_energy_left, flights_of
+from uavmilp.milp.sortie import (
+    Flight,
+    Master,
+    Pricer,
+    Sortie,
+    decode,
+    flight_energy_left,
+    flights_of,
+    reduced_cost,
+)
+from uavmilp.milp.sortie.pricing import sortie_length_bound
 from uavmilp.progress import Clock, silent
 from uavmilp.schedule import COVER, MOVE
 
@@ -151,12 +161,159 @@ def test_time_limit_is_respected():
         assert out.bound <= warm.fleet
 
 
-def test_periodic_mode_is_refused_with_a_reason():
-    inst = uniform_instance(2, 8, 5, 1, 1, 1, mode="periodic")
-    form = Sortie()
-    assert form.unsupported(inst) is not None
-    out = form.solve(inst, fleet_bound=3, warm=None, time_limit_s=5, progress=silent())
-    assert out.schedule is None and out.bound is None and "horizon" in out.message
+PERIODIC = [
+    generate("line", n=3, horizon=8, mode="periodic"),
+    generate("grid", rows=2, cols=2, horizon=8, mode="periodic"),
+    uniform_instance(2, 9, 4.5, 1.5, 0.75, 0, mode="periodic"),  # Tc = 0
+    uniform_instance(1, 3, 10, 1, 1, 1, mode="periodic"),  # sorties longer than the period wrap
+]
+
+
+@pytest.mark.parametrize("inst", PERIODIC, ids=lambda i: i.name)
+def test_periodic_sortie_lp_equals_the_network_lp(inst):
+    warm, out = _run(inst)
+    assert out.closed and out.lp_value == pytest.approx(_network_lp(inst), abs=1e-6)
+    assert out.bound is not None and out.bound <= warm.fleet
+    assert out.lagrangian_bound is not None and out.lagrangian_bound <= out.lp_value + 1e-6
+    assert out.chain_bound is None  # the timeline bound is horizon mode's only
+    assert out.schedule is not None and verify(inst, out.schedule).ok
+
+
+def test_periodic_reduced_costs_are_the_column_duals_and_the_pricing_costs():
+    """Slots mod P, a row counted as often as a sortie passes it: the master's coefficients, the
+    reduced cost and the pricing's cost agree, for a sortie longer than the period too."""
+    inst = uniform_instance(1, 3, 10, 1, 1, 1, mode="periodic")
+    long = Flight(2, 8, ((MOVE, 0, 1), *[(COVER, 1, 0)] * 5, (MOVE, 1, 0)))  # covers 3..7, busy 2..9
+    flights = [*flights_of(solve(inst, "spares").schedule), long]
+    m = Master(inst)
+    m.add(flights)
+    rows, coef = m.column_of(long)
+    assert sorted(zip(rows.tolist(), coef.tolist())) == [(0, 2.0), (1, 2.0), (2, 1.0), (3, 3.0), (4, 2.0), (5, 3.0)]
+    lp = m.solve_lp(math.inf)
+    assert lp is not None
+    _, pi, w = lp
+    assert pi.shape == (2, 3) and w.shape == (3,)
+    col_dual = np.asarray(m.h.getSolution().col_dual)
+    for k, f in enumerate(flights):
+        assert reduced_cost(inst, f, pi, w) == pytest.approx(col_dual[k + 1], abs=1e-7)
+    pr = Pricer(inst).run(pi + 0.3, w, 50, per_key=3)  # duals off the optimum: sorties price out
+    assert max(f.arrive for f in pr.flights) >= 2 * inst.horizon  # wrapping sorties are priced
+    for f, rc in zip(pr.flights, pr.rcs, strict=True):
+        assert 0 <= f.depart < inst.horizon
+        assert reduced_cost(inst, f, pi + 0.3, w) == pytest.approx(rc, abs=1e-9)
+
+
+def _brute_min_rc(inst: SlottedInstance, pi: np.ndarray, w: np.ndarray, max_len: int) -> float:
+    """The least reduced cost over every sortie of at most ``max_len`` slots, by enumeration."""
+    p, tc, eps = inst.horizon, inst.charge_slots, tolerance(inst.battery)
+    best = math.inf
+
+    def go(loc: int, b: float, t: int, cost: float, length: int) -> None:
+        nonlocal best
+        home = b - float(inst.move[loc, 0])
+        if home >= -eps:  # fly home in slot t, then Tc charge slots
+            best = min(best, cost + w[t % p] + sum(w[(t + k) % p] for k in range(1, tc + 1)))
+        if length + 1 >= max_len:
+            return
+        if b - float(inst.cover[loc]) >= -eps:
+            go(loc, b - float(inst.cover[loc]), t + 1, cost + w[t % p] - pi[loc, t % p], length + 1)
+        for j in range(1, inst.subareas + 1):
+            if j != loc and b - float(inst.move[loc, j]) >= -eps:
+                go(j, b - float(inst.move[loc, j]), t + 1, cost + w[t % p], length + 1)
+
+    for d in range(p):
+        for j in range(1, inst.subareas + 1):
+            go(j, inst.battery - float(inst.move[0, j]), d + 1, float(w[d]), 1)
+    return best
+
+
+@pytest.mark.parametrize(
+    "inst",
+    [
+        SlottedInstance(2, 3, 4.0, [0, 1, 1.5], [[0, 1, 1], [1, 0, 0.5], [1, 0.5, 0]], 1, mode="periodic"),
+        SlottedInstance(2, 2, 3.0, [0, 1, 1], [[0, 1, 1], [1, 0, 0], [1, 0, 0]], 1, mode="periodic"),  # free moves
+    ],
+    ids=["costly-moves", "free-moves"],
+)
+def test_periodic_pricing_is_exact_against_enumeration(inst):
+    """The least reduced cost the pricing finds is the least over every sortie, also over sorties
+    longer than ``sortie_length_bound`` (enumerated four slots past it)."""
+    rng = np.random.default_rng(7)
+    bound = sortie_length_bound(inst)
+    pricer = Pricer(inst)
+    for _ in range(5):
+        pi = np.zeros((inst.subareas + 1, inst.horizon))
+        pi[1:] = rng.uniform(-0.5, 1.5, (inst.subareas, inst.horizon))
+        w = rng.uniform(0.0, 0.6, inst.horizon)
+        got = pricer.run(pi, w, 10).min_rc
+        assert got == pytest.approx(_brute_min_rc(inst, pi, w, bound), abs=1e-9)
+        assert _brute_min_rc(inst, pi, w, bound + 4) >= got - 1e-9
+
+
+def test_periodic_lp_without_a_warm_start():
+    inst = uniform_instance(1, 3, 10, 1, 1, 1, mode="periodic")
+    out = Sortie(stop_at_upper=False).solve(inst, fleet_bound=2, warm=None, time_limit_s=30, progress=silent())
+    assert out.closed and out.lp_value == pytest.approx(1.375)
+    assert out.schedule is not None and verify(inst, out.schedule).ok and out.schedule.fleet == 2
+
+
+@pytest.mark.parametrize("inst", PERIODIC, ids=lambda i: i.name)
+def test_periodic_decode_round_trip(inst):
+    warm = solve(inst, "spares").schedule
+    flights = flights_of(warm)
+    assert flights and all(0 <= f.depart < inst.horizon for f in flights)
+    s = decode(inst, flights)
+    report = verify(inst, s)
+    assert report.ok, report.violations[:3]
+    assert s.fleet <= warm.fleet
+    key = lambda f: (f.depart, f.actions)  # noqa: E731
+    assert sorted(flights_of(s), key=key) == sorted(flights, key=key)
+
+
+def test_periodic_decode_wraps_a_sortie_longer_than_the_period():
+    # P = 2, one subarea: one sortie covers slots 1 and 2 (= 0 mod 2) and is busy in 0..4 with
+    # its charge slot, so at slot 0 two earlier copies are still in progress (covering, charging).
+    inst = uniform_instance(1, 2, 10, 1, 1, 1, mode="periodic")
+    long = Flight(0, 3, ((MOVE, 0, 1), (COVER, 1, 0), (COVER, 1, 0), (MOVE, 1, 0)))
+    s = decode(inst, [long])
+    assert verify(inst, s).ok
+    assert s.rows == s.fleet == 3  # busy slots 0, 2, 4 fall on slot 0 of the cycle
+    assert s.initial is not None
+    assert sorted((st.location, st.battery, st.charge_done) for st in s.initial) == [
+        (0, 6.0, 0),  # home, one charge slot owed
+        (0, 10.0, None),  # full at the station: it departs in slot 0
+        (1, 8.0, None),  # covering
+    ]
+    assert flights_of(s) == [long]
+
+
+def test_periodic_coverage_needs_every_slot_so_the_decode_of_too_few_flights_fails_the_verifier():
+    inst = uniform_instance(1, 4, 10, 1, 1, 1, mode="periodic")
+    s = decode(inst, [Flight(0, 3, ((MOVE, 0, 1), (COVER, 1, 0), (COVER, 1, 0), (MOVE, 1, 0)))])
+    assert set(verify(inst, s).by_rule()) == {"coverage"}
+
+
+def test_periodic_sortie_length_bound_with_free_moves():
+    """Moves between subareas may cost 0: a sortie can wander as long as it likes, and the
+    pricing stops at C + (C + 1)(N P - 1) actions between the move out and home (docs/formulation.md)."""
+    move = [[0, 1, 1], [1, 0, 0], [1, 0, 0]]
+    inst = SlottedInstance(2, 4, 3.0, [0, 1, 1], move, 1, name="free-moves", mode="periodic")
+    c = sortie_cover_cap(inst)
+    assert c == 1 and sortie_length_bound(inst) == 2 + c + (c + 1) * (2 * 4 - 1)
+    _, out = _run(inst)
+    assert out.closed and out.lp_value == pytest.approx(_network_lp(inst), abs=1e-6)
+    # With positive costs the battery bounds the length: E = 10, out and home 1, covers 1 -> 8 between.
+    assert sortie_length_bound(uniform_instance(2, 4, 10, 1, 1, 1, mode="periodic")) == 10
+
+
+def test_periodic_instance_solved_optimal_by_the_sortie_model_agrees_with_aggregated():
+    inst = generate("line", n=2, horizon=5, mode="periodic")
+    assert combinatorial_bound(inst) == 3
+    sortie = solve(inst, "milp", MilpParams(formulation="sortie", time_limit_s=30, threads=1))
+    aggregated = solve(inst, "milp", MilpParams(formulation="aggregated", time_limit_s=30, threads=1))
+    assert sortie.status == aggregated.status == "optimal"
+    assert sortie.uavs == aggregated.uavs == 4 and sortie.verified
+    assert sortie.bound == 4 and sortie.bound_source == "sortie_lp"  # the LP proves it, not the capacity
 
 
 def test_the_master_time_limit_counts_from_now_not_from_its_first_run():
