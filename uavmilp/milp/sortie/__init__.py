@@ -20,7 +20,11 @@ columns), decoded to a :class:`~uavmilp.schedule.Schedule` by assigning
 sorties to UAVs greedily by their station times. A restricted master gives
 schedules, never bounds.
 
-Horizon mode only. Modules: :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`,
+When the rounded-up bound stays below the best verified fleet and time is left, a
+branch-and-price search (:mod:`.branch`) runs on: its closed tree proves the
+incumbent optimal; an open one leaves the least bound over its open nodes.
+
+Horizon mode only. Modules: :mod:`.branch` (the branch-and-price search), :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`,
 :mod:`.profile` (time-profile duals for the timeline bound).
 """
 
@@ -38,7 +42,9 @@ from ...bounds import sortie_cover_cap
 from ...instance import SlottedInstance
 from ...progress import Clock, Progress
 from ...schedule import Schedule
+from ...verify import verify
 from ..highs import ceil_bound, set_start, solve_mip
+from .branch import Search, SearchOutcome
 from .decode import decode
 from .flight import Flight, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, lagrangian_bound, reduced_cost
@@ -80,6 +86,14 @@ class SortieOutcome:
         part of ``lagrangian_bound``, which is at least as large.
     chain_s
         Seconds in timeline pricing (included in ``pricing_s``).
+    nodes, open_nodes
+        Branch-and-price nodes solved, and left open (0 and 0 when no search ran).
+    tree_closed
+        The branch-and-price tree closed: ``bound`` is the best fleet, proven by the search.
+    branch_s
+        Seconds in the branch-and-price search.
+    search_fleet
+        The question the closed tree answered no to is ``search_fleet - 1`` UAVs (None: no search).
     """
 
     schedule: Schedule | None
@@ -98,6 +112,11 @@ class SortieOutcome:
     mip_fleet: int | None = None
     chain_bound: float | None = None
     chain_s: float = 0.0
+    nodes: int = 0
+    open_nodes: int = 0
+    tree_closed: bool = False
+    branch_s: float = 0.0
+    search_fleet: int | None = None
 
 
 class Sortie:
@@ -126,6 +145,12 @@ class Sortie:
     time_profile
         Before the first iteration, the timeline bound at the time-profile duals too
         (:func:`time_profile_duals`).
+    branch, node_limit
+        Branch-and-price (:mod:`.branch`) after the root when its bound is below the best
+        verified fleet; at most ``node_limit`` nodes (None: no limit).
+    branch_mip_share
+        With ``branch``, the root's restricted master MIP gets at most this share of the time
+        left (the search needs the rest).
     """
 
     name = "sortie"
@@ -148,6 +173,9 @@ class Sortie:
         stop_at_upper: bool = True,
         chain_center: bool = True,
         time_profile: bool = True,
+        branch: bool = True,
+        node_limit: int | None = None,
+        branch_mip_share: float = 0.5,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -163,6 +191,9 @@ class Sortie:
         self.stop_at_upper = stop_at_upper
         self.chain_center = chain_center
         self.time_profile = time_profile
+        self.branch = branch
+        self.node_limit = node_limit
+        self.branch_mip_share = branch_mip_share
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -233,6 +264,8 @@ class _Run:
         self.mip_fleet: int | None = None
         self.message = ""
         self.warm_flights: list[Flight] = [] if warm is None else flights_of(warm)
+        self.search: SearchOutcome | None = None
+        self.searching: Search | None = None
 
     def left(self, deadline: float | None = None) -> float:
         return (self.deadline if deadline is None else deadline) - time.perf_counter()
@@ -248,9 +281,44 @@ class _Run:
                 self.integer()
             else:
                 self.message = self.message or "time limit"
+            if not self.met and self.form.branch and self.left() > 0:
+                self.branch_and_price()
         except KeyboardInterrupt:
+            if self.searching is not None:
+                self.search = self.searching.finish(interrupted=True)
             return self.outcome(f"interrupted after {self.iterations} iterations", interrupted=True)
+        if self.search is not None and self.search.interrupted:
+            return self.outcome(self.message, interrupted=True)
         return self.outcome(self.message)
+
+    def branch_and_price(self) -> None:
+        """The search of :mod:`.branch` from the best verified schedule, when the bound is below it."""
+        best = self.warm
+        if self.schedule is not None and (best is None or self.schedule.fleet < best.fleet):
+            if verify(self.inst, self.schedule).ok:
+                best = self.schedule
+        root = self.bound() or self.fleet_bound
+        if best is None or root >= best.fleet:
+            return
+        pool = [] if self.master is None else list(self.master.flights)
+        self.progress.say(f"branch-and-price from bound {root} to incumbent {best.fleet}")
+        self.searching = Search(
+            self.inst,
+            pool,
+            best,
+            root,
+            self.deadline,
+            self.progress,
+            threads=self.form.threads,
+            simplex_strategy=self.form.simplex_strategy,
+            columns_per_iteration=self.form.columns_per_iteration,
+            per_key=self.form.per_key,
+            node_limit=self.form.node_limit,
+        )
+        self.search = self.searching.run()
+        self.searching = None
+        self.schedule = self.search.schedule
+        self.message = (self.message + "; " if self.message else "") + self.search.message
 
     def generate(self) -> None:
         inst, form, progress = self.inst, self.form, self.progress
@@ -499,6 +567,8 @@ class _Run:
         with self.progress.phase("sortie MIP", f"restricted master over {len(master.flights)} sorties"):
             # HiGHS's time_limit counts the master's earlier runs too: set it from the run time so far.
             left = max(1e-3, self.left())
+            if self.form.branch and math.isfinite(left):
+                left *= self.form.branch_mip_share  # the rest for branch-and-price
             clock = Clock(left)
             mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", h.getRunTime() + left)])
         self.mip_s += time.perf_counter() - t
@@ -519,6 +589,8 @@ class _Run:
     def bound(self) -> int | None:
         cands = [ceil_bound(v) for v in (self.lp_value, self.lagr) if v is not None]
         got = [c for c in cands if c is not None]
+        if self.search is not None:
+            got.append(self.search.bound)
         best = max(got) if got else None
         return best if best is not None and best >= 1 else None  # a bound below one UAV says nothing
 
@@ -540,6 +612,11 @@ class _Run:
             mip_fleet=self.mip_fleet,
             chain_bound=self.chain_lagr,
             chain_s=round(self.chain_s, 4),
+            nodes=0 if self.search is None else self.search.nodes,
+            open_nodes=0 if self.search is None else self.search.open_nodes,
+            tree_closed=self.search is not None and self.search.closed,
+            branch_s=0.0 if self.search is None else self.search.seconds,
+            search_fleet=None if self.search is None else self.search.schedule.fleet,
         )
 
 
@@ -551,6 +628,8 @@ __all__ = [
     "Pricing",
     "Sortie",
     "SortieOutcome",
+    "Search",
+    "SearchOutcome",
     "chain_bound",
     "chain_duals",
     "decode",

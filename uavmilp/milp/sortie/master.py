@@ -99,7 +99,7 @@ class Master:
         pi = np.zeros((n + 1, horizon + 1))
         pi[1:, 1:horizon] = y[: self.n_cover].reshape(n, horizon - 1)
         # HiGHS: reduced cost = c - A^T y; a binding <= row of a minimisation has y <= 0.
-        w = np.maximum(0.0, -y[self.busy0 :])
+        w = np.maximum(0.0, -y[self.busy0 : self.rows])  # rows past self.rows: branching rows (.branch)
         return float(h.getInfo().objective_function_value), pi, w
 
     def artificial_in_use(self) -> bool:

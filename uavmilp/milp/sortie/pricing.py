@@ -119,7 +119,13 @@ class Pricer:
         return Chain(float(ready[self.horizon + 1]), tuple(flights), labels, time.perf_counter() - t0, ready)
 
     def run(
-        self, cover_dual: np.ndarray, busy_w: np.ndarray, limit: int, deadline: float = math.inf, per_key: int = 1
+        self,
+        cover_dual: np.ndarray,
+        busy_w: np.ndarray,
+        limit: int,
+        deadline: float = math.inf,
+        per_key: int = 1,
+        arc_cost: np.ndarray | None = None,
     ) -> Pricing:
         """Price every sortie.
 
@@ -134,10 +140,15 @@ class Pricer:
             at most ``per_key`` of them per arrival slot and last subarea.
         deadline
             ``time.perf_counter()`` past which :class:`OutOfTimeInPricing` is raised.
+        arc_cost
+            (T+1, N+1, N+1) or None: an extra cost for the action from ``src`` to ``dst`` in slot t
+            (``[t, 0, j]`` the departure to j, ``[t, j, 0]`` the flight home from j, ``[t, j, j]``
+            a cover of j, else a move): the duals of branching rows (:mod:`.branch`). It depends on
+            the slot, the location and the action only, so dominance stays exact.
         """
         t0 = time.perf_counter()
         ends: list[list[np.ndarray]] = [[], [], [], []]
-        stores, labels = self._label(cover_dual, busy_w, deadline, None, None, ends)
+        stores, labels = self._label(cover_dual, busy_w, deadline, None, None, ends, arc_cost)
         store_loc, store_par = stores
         end_t, end_i, end_rc, end_loc = ends
         if not end_rc:
@@ -168,6 +179,7 @@ class Pricer:
         ready: np.ndarray | None,
         came: list[tuple[int, int, int]] | None,
         ends: list[list[np.ndarray]] | None = None,
+        arc_cost: np.ndarray | None = None,
     ) -> tuple[tuple[list[np.ndarray], list[np.ndarray]], int]:
         """The labelling pass over time. ``ready`` None: every departure starts at cost w_t and the
         sorties ending in each slot go to ``ends``; else chain mode (:meth:`chain`, w = 0)."""
@@ -204,18 +216,22 @@ class Pricer:
                 elif ends is not None:
                     ends[0].append(np.full(len(idx), t))
                     ends[1].append(idx)
-                    ends[2].append(c[idx] + w[t] + tail[t])
+                    home_c = c[idx] + w[t] + tail[t]
+                    ends[2].append(home_c if arc_cost is None else home_c + arc_cost[t, loc[idx], 0])
                     ends[3].append(loc[idx])
             if t == horizon:
                 break
             # Candidates at the start of slot t + 1: departures, then every label's cover or move.
             cand_b = [self.depart_b]
-            cand_c = [np.full(n, w[t] if ready is None else ready[t])]
+            start_c = np.full(n, w[t] if ready is None else ready[t])
+            cand_c = [start_c if arc_cost is None else start_c + arc_cost[t, 0, 1:]]
             cand_k = [dests]
             cand_p = [np.full(n, -1, dtype=np.int64)]
             if len(b):
                 nb = b[:, None] - self.step[loc]
                 nc = np.repeat((c + w[t])[:, None], n, axis=1)
+                if arc_cost is not None:
+                    nc += arc_cost[t][loc, 1:]
                 rows = np.arange(len(b))
                 if 1 <= t <= horizon - 1:
                     nc[rows, loc - 1] -= cover_dual[loc, t]

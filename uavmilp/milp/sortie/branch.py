@@ -1,0 +1,464 @@
+"""Branch-and-price on the sortie formulation (docs/formulation.md, "Branch-and-price").
+
+Run after the root column generation when the rounded-up root bound is below
+the best verified fleet U. The tree answers "is there a schedule with at most
+U - 1 UAVs?": the fleet branch F >= U is closed by the incumbent, so only the
+F <= U - 1 side is searched, and a node is pruned as soon as its rounded-up
+bound reaches U (its LP with F <= U - 1 would be infeasible).
+
+Branching rows are aggregated flows of the time-expanded network, in this
+order: departures per slot d_s (the sorties whose move out is in slot s), then
+arrivals per slot a_s, then single moves (i -> j in slot t, the station
+included). Each is a sum over sorties of 0/1 coefficients given by the
+sortie's actions, so its row's dual is a cost on one (slot, source,
+destination) action: the pricing takes it as ``arc_cost``
+(:meth:`Pricer.run`) and stays exact. Hence a node's LP value, once pricing
+closes under the node's rows, bounds every schedule satisfying them.
+
+A node whose LP is fractional while every such flow is integral cannot be
+split further by this scheme: its restricted master is solved as a MIP, and
+if that gives no schedule at the node's bound the node stays open, the search
+cannot claim optimality, and its bound is the least bound over open nodes.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...instance import SlottedInstance
+from ...progress import Clock, Progress
+from ...schedule import COVER, Schedule
+from ...verify import verify
+from ..highs import ceil_bound, solve_mip
+from .decode import decode
+from .flight import Flight, flights_of
+from .master import Master
+from .pricing import RC_TOL, OutOfTimeInPricing, Pricer
+
+Arc = tuple[int, int, int]  # (slot, src, dst); src == dst a cover, 0 the station
+
+_INT_TOL = 1e-6  # a flow within this of an integer is integral
+_ART_IN_USE = 1e-9
+
+
+def arcs_of(flight: Flight) -> tuple[Arc, ...]:
+    """The (slot, src, dst) actions of a sortie (a cover of j is (t, j, j))."""
+    return tuple(
+        (flight.depart + k, a, a) if kind == COVER else (flight.depart + k, a, b)
+        for k, (kind, a, b) in enumerate(flight.actions)
+    )
+
+
+@dataclass(frozen=True)
+class BranchRow:
+    """A branching constraint: the sorties using an action of ``arcs`` number ``<= rhs`` or ``>= rhs``."""
+
+    what: str  # "depart", "arrive", "move"
+    arcs: frozenset[Arc]
+    sense: str  # "<=" or ">="
+    rhs: int
+
+    def describe(self) -> str:
+        return f"{self.what} {sorted(self.arcs)[0] if self.what == 'move' else min(a[0] for a in self.arcs)} {self.sense} {self.rhs}"
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """What the branch-and-price search found.
+
+    Attributes
+    ----------
+    schedule
+        The best verified schedule (the incumbent it started from, or a better one).
+    bound
+        The proven lower bound: the incumbent's fleet when the tree closed, else the least
+        bound over open nodes (never below the root's).
+    nodes, open_nodes
+        Nodes whose LP was solved; nodes left open (unexplored or not splittable).
+    closed
+        Every node was pruned, infeasible or integral: ``bound`` equals the incumbent's fleet.
+    interrupted
+        Stopped by KeyboardInterrupt.
+    seconds, columns
+        Wall-clock seconds of the search; sorties in its master at the end.
+    message
+        What happened, one sentence.
+    """
+
+    schedule: Schedule
+    bound: int
+    nodes: int
+    open_nodes: int
+    closed: bool
+    interrupted: bool
+    seconds: float
+    columns: int
+    message: str
+
+
+class BranchMaster(Master):
+    """The sortie master with branching rows after the busy rows, each with an artificial column.
+
+    The artificial of a row (cost ``art_cost``) absorbs its violation, so the restricted master is
+    feasible whatever the rows; it is a relaxation of the node, and its value bounds the node.
+    """
+
+    def __init__(self, instance: SlottedInstance, threads: int | None, simplex_strategy: int) -> None:
+        super().__init__(instance, threads, simplex_strategy)
+        self.branch: list[BranchRow] = []
+        self.flight_cols: list[int] = []
+        self.art_cols: list[int] = []  # art_cols[k]: the artificial of branching row k
+        self.art_cost = 1.0
+
+    def column_of(self, f: Flight) -> np.ndarray:
+        base = super().column_of(f)
+        if not self.branch:
+            return base
+        arcs = set(arcs_of(f))
+        extra = [self.rows + k for k, r in enumerate(self.branch) if not arcs.isdisjoint(r.arcs)]
+        return np.concatenate([base, np.array(extra, dtype=np.int32)]).astype(np.int32)
+
+    def add(self, flights: list[Flight] | tuple[Flight, ...]) -> int:
+        before = self.columns
+        k = super().add(flights)
+        self.flight_cols.extend(range(before, before + k))
+        return k
+
+    def set_rows(self, rows: tuple[BranchRow, ...], art_cost: float) -> None:
+        """Replace the branching rows by ``rows`` (coefficients of every column in the pool)."""
+        h = self.h
+        if self.branch:
+            idx = np.arange(self.rows, self.rows + len(self.branch), dtype=np.int32)
+            h.deleteRows(len(idx), idx)
+        self.branch = list(rows)
+        while len(self.art_cols) < len(rows):
+            h.addCol(art_cost, 0.0, math.inf, 0, np.zeros(0, np.int32), np.zeros(0))
+            self.art_cols.append(self.columns)
+            self.columns += 1
+        self.set_art_cost(art_cost)
+        if not rows:
+            return
+        fl_arcs = [set(arcs_of(f)) for f in self.flights]
+        lower, upper, starts, ind, val = [], [], [], [], []
+        for k, r in enumerate(rows):
+            starts.append(len(ind))
+            cols = [self.flight_cols[i] for i, a in enumerate(fl_arcs) if not a.isdisjoint(r.arcs)]
+            ind.extend(cols)
+            val.extend([1.0] * len(cols))
+            ind.append(self.art_cols[k])
+            val.append(-1.0 if r.sense == "<=" else 1.0)
+            lower.append(-math.inf if r.sense == "<=" else float(r.rhs))
+            upper.append(float(r.rhs) if r.sense == "<=" else math.inf)
+        h.addRows(
+            len(rows),
+            np.array(lower),
+            np.array(upper),
+            len(ind),
+            np.array(starts, dtype=np.int32),
+            np.array(ind, dtype=np.int32),
+            np.array(val),
+        )
+
+    def set_art_cost(self, cost: float) -> None:
+        self.art_cost = cost
+        if self.art_cols:
+            idx = np.array(self.art_cols, dtype=np.int32)
+            self.h.changeColsCost(len(idx), idx, np.full(len(idx), cost))
+
+    def branch_duals(self) -> np.ndarray:
+        y = np.asarray(self.h.getSolution().row_dual, dtype=float)
+        return y[self.rows : self.rows + len(self.branch)]
+
+    def arc_cost(self, y: np.ndarray) -> np.ndarray | None:
+        """The pricing's extra cost per action: HiGHS's reduced cost c - A^T y takes -y_r for
+        every sortie using an action of row r."""
+        if not self.branch:
+            return None
+        n, horizon = self.inst.subareas, self.inst.horizon
+        cost = np.zeros((horizon + 1, n + 1, n + 1))
+        for r, yr in zip(self.branch, y):
+            for t, a, b in r.arcs:
+                cost[t, a, b] -= yr
+        return cost
+
+    def art_in_use(self) -> bool:
+        if not self.branch:
+            return False
+        x = np.asarray(self.h.getSolution().col_value)
+        return bool(x[self.art_cols[: len(self.branch)]].max() > _ART_IN_USE)
+
+
+def reduced_cost_at(
+    inst: SlottedInstance, f: Flight, pi: np.ndarray, w: np.ndarray, arc_cost: np.ndarray | None
+) -> float:
+    busy = float(np.sum(w[f.depart : f.busy_until(inst) + 1]))
+    rc = busy - float(sum(pi[j, t] for j, t in f.covers))
+    if arc_cost is not None:
+        rc += float(sum(arc_cost[a] for a in arcs_of(f)))
+    return rc
+
+
+@dataclass(order=True)
+class _Node:
+    bound: int
+    neg_depth: int
+    order: int
+    rows: tuple[BranchRow, ...] = field(compare=False)
+
+
+class _NodeOpen(Exception):
+    """The node's LP did not finish in time: it stays open at its inherited bound."""
+
+
+class Search:
+    """One branch-and-price search (its state, so an interrupt can return what it has)."""
+
+    def __init__(
+        self,
+        instance: SlottedInstance,
+        pool: list[Flight],
+        incumbent: Schedule,
+        root_bound: int,
+        deadline: float,
+        progress: Progress,
+        *,
+        threads: int | None = 1,
+        simplex_strategy: int = 4,
+        columns_per_iteration: int = 200,
+        per_key: int = 1,
+        node_limit: int | None = None,
+    ) -> None:
+        self.inst, self.progress, self.deadline = instance, progress, deadline
+        self.incumbent = incumbent
+        self.root_bound = root_bound
+        self.columns_per_iteration, self.per_key, self.node_limit = columns_per_iteration, per_key, node_limit
+        self.master = BranchMaster(instance, threads, simplex_strategy)
+        self.master.add(flights_of(incumbent))
+        self.master.add(pool)
+        self.pricer = Pricer(instance)
+        self.heap: list[_Node] = []
+        self.stuck: list[int] = []  # bounds of nodes left open because nothing more splits them
+        self.nodes = 0
+        self.current: _Node | None = None
+        self.count = 0
+        self.t0 = time.perf_counter()
+
+    @property
+    def upper(self) -> int:
+        return self.incumbent.fleet
+
+    def left(self) -> float:
+        return self.deadline - time.perf_counter()
+
+    def bound(self) -> int:
+        """The least bound over open nodes (the one being solved included), or the incumbent."""
+        cands = [n.bound for n in self.heap] + self.stuck
+        if self.current is not None:
+            cands.append(self.current.bound)
+        return min([self.upper, *cands])
+
+    def run(self) -> SearchOutcome:
+        self.push((), self.root_bound, 0)
+        interrupted = False
+        try:
+            while self.heap:
+                if self.left() <= 0 or (self.node_limit is not None and self.nodes >= self.node_limit):
+                    break
+                node = heapq.heappop(self.heap)
+                if node.bound >= self.upper:
+                    continue  # the incumbent improved past it
+                self.current = node
+                try:
+                    self.solve_node(node)
+                except _NodeOpen:
+                    heapq.heappush(self.heap, node)
+                    self.current = None
+                    break
+                self.current = None
+                self.progress.maybe(
+                    f"branch-and-price: {self.nodes} nodes, {len(self.heap) + len(self.stuck)} open, "
+                    f"bound {self.bound()}, incumbent {self.upper}",
+                    every_s=2.0,
+                )
+        except KeyboardInterrupt:
+            interrupted = True
+        return self.finish(interrupted)
+
+    def finish(self, interrupted: bool) -> SearchOutcome:
+        """The outcome so far (the node being solved, if any, counts as open)."""
+        self.heap = [n for n in self.heap if n.bound < self.upper]
+        self.stuck = [b for b in self.stuck if b < self.upper]
+        open_nodes = len(self.heap) + len(self.stuck) + (self.current is not None)
+        closed = open_nodes == 0 and not interrupted
+        bound = self.upper if closed else self.bound()
+        if closed:
+            msg = f"the branch-and-price tree closed after {self.nodes} nodes: no schedule with {self.upper - 1} UAVs"
+        elif interrupted:
+            msg = f"branch-and-price interrupted after {self.nodes} nodes, {open_nodes} open, bound {bound}"
+        elif self.stuck and not self.heap:
+            msg = (
+                f"branch-and-price: {len(self.stuck)} nodes with integral flows but no integer master "
+                f"solution at their bound stay open after {self.nodes} nodes, bound {bound}"
+            )
+        else:
+            msg = f"branch-and-price stopped (time or node limit) after {self.nodes} nodes, {open_nodes} open, bound {bound}"
+        self.progress.say(msg)
+        return SearchOutcome(
+            schedule=self.incumbent,
+            bound=bound,
+            nodes=self.nodes,
+            open_nodes=open_nodes,
+            closed=closed,
+            interrupted=interrupted,
+            seconds=round(time.perf_counter() - self.t0, 4),
+            columns=len(self.master.flights),
+            message=msg,
+        )
+
+    def push(self, rows: tuple[BranchRow, ...], bound: int, depth: int) -> None:
+        self.count += 1
+        heapq.heappush(self.heap, _Node(bound, -depth, -self.count, rows))
+
+    def node_lp(self, rows: tuple[BranchRow, ...]) -> tuple[float, np.ndarray, bool]:
+        """Column generation under ``rows`` until pricing closes: (LP value, column values,
+        artificials in use). Raises :class:`_NodeOpen` when time runs out first."""
+        master, inst = self.master, self.inst
+        art = float(self.upper)
+        master.set_rows(rows, art)
+        while True:
+            left = self.left()
+            if left <= 0:
+                raise _NodeOpen
+            lp = master.solve_lp(left)
+            if lp is None:
+                raise _NodeOpen
+            value, pi, w = lp
+            y = master.branch_duals()
+            cost = master.arc_cost(y)
+            try:
+                pr = self.pricer.run(pi, w, self.columns_per_iteration, self.deadline, self.per_key, arc_cost=cost)
+            except OutOfTimeInPricing:
+                raise _NodeOpen from None
+            good = [f for f in pr.flights if reduced_cost_at(inst, f, pi, w, cost) < -RC_TOL]
+            if pr.min_rc < -RC_TOL and master.add(good):
+                continue
+            in_use = master.art_in_use()
+            if in_use and ceil_bound(value) is not None and (ceil_bound(value) or 0) < self.upper and art < 1e4:
+                # The artificials are cheaper than the rows they relax: price them higher until the
+                # node is feasible or its bound prunes it (an infeasible node's violation is > 0).
+                art *= 10.0
+                master.set_art_cost(art)
+                continue
+            x = np.asarray(master.h.getSolution().col_value, dtype=float)
+            return value, x, in_use
+
+    def solve_node(self, node: _Node) -> None:
+        self.nodes += 1
+        value, x, in_use = self.node_lp(node.rows)
+        b = ceil_bound(value)
+        bound = max(node.bound, b if b is not None else node.bound)
+        if bound >= self.upper:
+            return  # pruned (with F <= U - 1 the node is infeasible)
+        if in_use:
+            self.stuck.append(bound)  # artificials in use at cost 1e4 U: no verdict (numerically odd)
+            return
+        node = _Node(bound, node.neg_depth, node.order, node.rows)
+        xs = x[np.array(self.master.flight_cols, dtype=np.int64)] if self.master.flights else np.zeros(0)
+        support = [(f, float(v)) for f, v in zip(self.master.flights, xs) if v > 1e-9]
+        if all(abs(v - round(v)) <= _INT_TOL for _, v in support):
+            chosen = [f for f, v in support for _ in range(round(v))]
+            self.offer(decode(self.inst, chosen))
+            if self.upper <= bound:
+                return  # integral: the node's optimum is found
+        row = self.choose(support)
+        if row is None:
+            self.node_mip(node)
+            return
+        lo, hi = row
+        depth = -node.neg_depth + 1
+        self.push((*node.rows, lo), bound, depth)
+        self.push((*node.rows, hi), bound, depth)
+
+    def choose(self, support: list[tuple[Flight, float]]) -> tuple[BranchRow, BranchRow] | None:
+        """The most fractional flow of the first family with one: departures, arrivals, moves."""
+        flow: dict[Arc, float] = {}
+        for f, v in support:
+            for a in arcs_of(f):
+                flow[a] = flow.get(a, 0.0) + v
+        dep: dict[int, float] = {}
+        arr: dict[int, float] = {}
+        for (t, a, b), v in flow.items():
+            if a == 0:
+                dep[t] = dep.get(t, 0.0) + v
+            elif b == 0:
+                arr[t] = arr.get(t, 0.0) + v
+        n = self.inst.subareas
+        families: list[tuple[str, dict[int, float], list[frozenset[Arc]]]] = [
+            ("depart", dep, [frozenset((t, 0, j) for j in range(1, n + 1)) for t in sorted(dep)]),
+            ("arrive", arr, [frozenset((t, j, 0) for j in range(1, n + 1)) for t in sorted(arr)]),
+        ]
+        for what, values, sets in families:
+            best = self.most_fractional([(s, values[min(a[0] for a in s)]) for s in sets])
+            if best is not None:
+                s, v = best
+                return BranchRow(what, s, "<=", math.floor(v)), BranchRow(what, s, ">=", math.ceil(v))
+        moves = [(frozenset([a]), v) for a, v in sorted(flow.items()) if a[1] != a[2]]
+        best = self.most_fractional(moves)
+        if best is None:
+            return None
+        s, v = best
+        return BranchRow("move", s, "<=", math.floor(v)), BranchRow("move", s, ">=", math.ceil(v))
+
+    @staticmethod
+    def most_fractional(items: list[tuple[frozenset[Arc], float]]) -> tuple[frozenset[Arc], float] | None:
+        best, best_gap = None, _INT_TOL
+        for s, v in items:
+            gap = min(v - math.floor(v), math.ceil(v) - v)
+            if gap > best_gap + 1e-12:
+                best, best_gap = (s, v), gap
+        return best
+
+    def node_mip(self, node: _Node) -> None:
+        """Every branching flow is integral: the node's restricted master as a MIP (F <= U - 1).
+        A schedule at the node's bound closes the node; otherwise it stays open."""
+        master = self.master
+        h = master.h
+        cols = np.array(master.flight_cols, dtype=np.int32)
+        h.changeColsIntegrality(len(cols), cols, np.ones(len(cols), dtype=np.uint8))
+        art = np.array(master.art_cols[: len(master.branch)], dtype=np.int32)
+        if len(art):
+            h.changeColsBounds(len(art), art, np.zeros(len(art)), np.zeros(len(art)))
+        h.changeColBounds(0, float(node.bound), float(self.upper - 1))
+        try:
+            left = max(1e-3, self.left())
+            clock = Clock(left)
+            mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", h.getRunTime() + left)])
+        finally:
+            h.changeColsIntegrality(len(cols), cols, np.zeros(len(cols), dtype=np.uint8))
+            if len(art):
+                h.changeColsBounds(len(art), art, np.zeros(len(art)), np.full(len(art), math.inf))
+            h.changeColBounds(0, 0.0, math.inf)
+        if mip.x is not None:
+            x = np.rint(np.asarray(mip.x)[cols])
+            chosen = [f for f, v in zip(master.flights, x) for _ in range(int(v))]
+            self.offer(decode(self.inst, chosen))
+        if clock.interrupted:
+            raise KeyboardInterrupt  # the node stays open (it is the current one)
+        if self.upper > node.bound:
+            self.stuck.append(node.bound)
+
+    def offer(self, schedule: Schedule) -> None:
+        """A decoded integer solution: the incumbent if the verifier accepts it and it is better."""
+        if schedule.fleet >= self.upper:
+            return
+        if verify(self.inst, schedule).ok:
+            self.incumbent = schedule
+            self.progress.say(f"branch-and-price: a verified schedule with {schedule.fleet} UAVs")
+
+
+__all__ = ["BranchMaster", "BranchRow", "Search", "SearchOutcome", "arcs_of"]
