@@ -176,16 +176,31 @@ def _own_search(run: _Run, formulation: OwnSearch, spec: BuildSpec, stats: MilpS
     if out.interrupted:
         run.clock.interrupt()
     bound, source = spec.fleet_bound, BoundSource.COMBINATORIAL
+    steps: tuple[ProofStep, ...] = ()
     if out.bound is not None and out.bound > bound and run.trusted:
         bound, source = out.bound, BoundSource.SORTIE_LP
+        if out.tree_closed and out.search_fleet is not None and out.bound >= out.search_fleet:
+            # The closed branch-and-price tree is a proof that one UAV fewer than its incumbent is not
+            # enough, as a descent step is (uavmilp.milp.sortie.branch).
+            source = BoundSource.DESCENT
+            steps = (
+                ProofStep(
+                    out.search_fleet - 1, "infeasible", "branch-and-price", "sortie", out.nodes, out.branch_s or None
+                ),
+            )
     what = f"{out.columns} sorties, {out.iterations} iterations, pricing {'closed' if out.closed else 'open'}"
+    if out.nodes:
+        tree = "closed" if out.tree_closed else f"open ({out.open_nodes} open nodes)"
+        what += f"; branch-and-price: {out.nodes} nodes, tree {tree}"
     stats = dataclasses.replace(
         stats,
-        lp_bound=out.bound,
+        lp_bound=out.root_bound,
         lp_model=f"the {formulation.name} model",
-        search="column generation",
-        search_s=round(out.pricing_s + out.master_s + out.mip_s, 4),
+        search="branch-and-price" if out.nodes else "column generation",
+        search_s=round(out.pricing_s + out.master_s + out.mip_s + out.branch_s, 4),
         lp_s=round(out.pricing_s + out.master_s, 4),
+        nodes=out.nodes or stats.nodes,
+        descent=(*stats.descent, *steps),
         notes=(*stats.notes, what, out.message),
     )
     schedule = out.schedule

@@ -94,6 +94,8 @@ class SortieOutcome:
         Seconds in the branch-and-price search.
     search_fleet
         The question the closed tree answered no to is ``search_fleet - 1`` UAVs (None: no search).
+    root_bound
+        The column generation's own bound (``bound`` before the search).
     """
 
     schedule: Schedule | None
@@ -117,6 +119,7 @@ class SortieOutcome:
     tree_closed: bool = False
     branch_s: float = 0.0
     search_fleet: int | None = None
+    root_bound: int | None = None
 
 
 class Sortie:
@@ -586,10 +589,11 @@ class _Run:
         if clock.interrupted:
             raise KeyboardInterrupt  # the schedule so far is kept: outcome() reports it
 
-    def bound(self) -> int | None:
+    def bound(self, root: bool = False) -> int | None:
+        """The proven bound (``root``: the column generation's, without the search's)."""
         cands = [ceil_bound(v) for v in (self.lp_value, self.lagr) if v is not None]
         got = [c for c in cands if c is not None]
-        if self.search is not None:
+        if self.search is not None and not root:
             got.append(self.search.bound)
         best = max(got) if got else None
         return best if best is not None and best >= 1 else None  # a bound below one UAV says nothing
@@ -617,6 +621,7 @@ class _Run:
             tree_closed=self.search is not None and self.search.closed,
             branch_s=0.0 if self.search is None else self.search.seconds,
             search_fleet=None if self.search is None else self.search.schedule.fleet,
+            root_bound=self.bound(root=True),
         )
 
 
