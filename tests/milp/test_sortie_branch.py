@@ -1,0 +1,183 @@
+"""Branch-and-price on the sortie formulation: node LPs price exactly under branching rows, the
+search proves optima the root bound misses (the aggregated model agrees), and an open tree says so."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from uavmilp import SlottedInstance, solve, uniform_instance, verify
+from uavmilp.bounds import combinatorial_bound
+from uavmilp.energy import tolerance
+from uavmilp.generate import generate
+from uavmilp.milp.params import MilpParams
+from uavmilp.milp.sortie import Flight, Pricer, Sortie
+from uavmilp.milp.sortie.branch import BranchMaster, BranchRow, Search, arcs_of, reduced_cost_at
+from uavmilp.progress import silent
+from uavmilp.schedule import COVER, MOVE
+
+
+def _gap() -> SlottedInstance:
+    """The sortie LP is 5.0 here, the optimum 6 (the aggregated model's MIP proves it)."""
+    return generate("random", n=3, seed=1, horizon=14)
+
+
+def all_sorties(inst: SlottedInstance) -> list[Flight]:
+    """Every sortie, by depth-first search in the verifier's arithmetic (battery >= -eps after
+    each action, covers in slots 1..T-1): the brute force the labelling must agree with."""
+    n, horizon = inst.subareas, inst.horizon
+    eps = tolerance(inst.battery)
+    out: list[Flight] = []
+
+    def go(d: int, t: int, loc: int, b: float, acts: list) -> None:
+        if b - float(inst.move[loc, 0]) >= -eps:
+            out.append(Flight(d, t, (*acts, (MOVE, loc, 0))))
+        if t == horizon:
+            return
+        for j in range(1, n + 1):
+            if j == loc and not 1 <= t <= horizon - 1:
+                continue
+            nb = b - float(inst.cover[j] if j == loc else inst.move[loc, j])
+            if nb >= -eps:
+                go(d, t + 1, j, nb, [*acts, (COVER, j, 0) if j == loc else (MOVE, loc, j)])
+
+    for d in range(horizon):
+        for j in range(1, n + 1):
+            b = float(inst.battery) - float(inst.move[0, j])
+            if b >= -eps:
+                go(d, d + 1, j, b, [(MOVE, 0, j)])
+    return out
+
+
+def _warm(inst: SlottedInstance):
+    return solve(inst, "spares").schedule
+
+
+def _search(inst: SlottedInstance, deadline: float = math.inf, **kw) -> Search:
+    warm = _warm(inst)
+    root = Sortie(branch=False, threads=1).solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=warm, time_limit_s=30, progress=silent()
+    )
+    assert root.bound is not None
+    return Search(inst, [], warm, root.bound, deadline, silent(), **kw)
+
+
+def test_pricing_with_arc_costs_finds_the_least_reduced_cost_of_every_sortie():
+    inst = uniform_instance(2, 8, 5, 1, 1, 1)
+    flights = all_sorties(inst)
+    rng = np.random.default_rng(7)
+    pricer = Pricer(inst)
+    for _ in range(5):
+        pi = np.zeros((inst.subareas + 1, inst.horizon + 1))
+        pi[1:, 1 : inst.horizon] = rng.uniform(0, 0.6, (inst.subareas, inst.horizon - 1))
+        w = rng.uniform(0, 0.2, inst.horizon + 1)
+        arc = rng.uniform(-0.3, 0.3, (inst.horizon + 1, inst.subareas + 1, inst.subareas + 1))
+        brute = min(reduced_cost_at(inst, f, pi, w, arc) for f in flights)
+        pr = pricer.run(pi, w, 50, arc_cost=arc)
+        assert pr.min_rc == pytest.approx(brute, abs=1e-9)
+        for f, rc in zip(pr.flights, pr.rcs):
+            assert reduced_cost_at(inst, f, pi, w, arc) == pytest.approx(rc, abs=1e-9)
+
+
+def _lp(master: BranchMaster) -> float:
+    got = master.solve_lp(30.0)
+    assert got is not None
+    return got[0]
+
+
+def test_a_node_lp_by_column_generation_equals_the_lp_over_every_sortie():
+    inst = _gap()
+    flights = all_sorties(inst)
+    search = _search(inst)
+    # The root LP's most fractional departure count, as the search would branch on it.
+    value, x, in_use = search.node_lp(())
+    support = [(f, float(v)) for f, v in zip(search.master.flights, x[search.master.flight_cols]) if v > 1e-9]
+    pair = search.choose(support)
+    assert pair is not None and not in_use
+    full = BranchMaster(inst, 1, 4)
+    full.add(flights)
+    full.set_rows((), 1.0)
+    assert _lp(full) == pytest.approx(value, abs=1e-7)
+    moved = 0
+    for row in pair:
+        node_value, _, node_in_use = search.node_lp((row,))
+        full.set_rows((row,), 1e4)
+        brute = _lp(full)
+        assert not node_in_use and not full.art_in_use()
+        assert node_value == pytest.approx(brute, abs=1e-7)
+        moved += node_value > value + 1e-7
+    assert moved >= 1  # the rows bite: the test compares constrained LPs, not the root's twice
+
+
+def test_branch_rows_count_the_sorties_using_their_actions():
+    inst = uniform_instance(2, 8, 5, 1, 1, 1)
+    f = all_sorties(inst)[3]
+    arcs = arcs_of(f)
+    assert arcs[0] == (f.depart, 0, f.actions[0][2]) and arcs[-1][2] == 0 and arcs[-1][0] == f.arrive
+    master = BranchMaster(inst, 1, 4)
+    master.add([f])
+    row = BranchRow("depart", frozenset((f.depart, 0, j) for j in (1, 2)), "<=", 0)
+    master.set_rows((row,), 1.0)
+    assert master.rows in set(master.column_of(f).tolist())
+
+
+def test_the_search_proves_the_optimum_the_root_bound_misses():
+    inst = _gap()
+    agg = solve(inst, "milp")
+    assert agg.status == "optimal"
+    root = Sortie(branch=False).solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=30, progress=silent()
+    )
+    assert root.bound is not None and root.bound < agg.uavs and root.nodes == 0 and not root.tree_closed
+    r = solve(inst, "milp", MilpParams(formulation="sortie"))
+    assert (r.status, r.uavs, r.bound) == ("optimal", agg.uavs, agg.uavs)
+    assert str(r.bound_source) == "descent"
+    step = r.stats.descent[-1]
+    assert (step.fleet, step.outcome, step.engine, step.model) == (agg.uavs - 1, "infeasible", "branch-and-price", "sortie")
+    assert r.stats.nodes and r.stats.nodes >= 1 and r.stats.lp_bound == root.bound
+    assert verify(inst, r.schedule).ok
+
+
+def test_a_node_limit_leaves_the_tree_open_with_a_valid_bound():
+    inst = _gap()
+    out = Sortie(node_limit=1).solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=30, progress=silent()
+    )
+    assert out.nodes == 1 and out.open_nodes == 2 and not out.tree_closed
+    assert out.bound == 5 and out.schedule is not None and out.schedule.fleet == 6
+
+
+def test_a_deadline_in_the_past_gives_the_root_bound_and_an_open_tree():
+    search = _search(_gap(), deadline=time.perf_counter())
+    got = search.run()
+    assert (got.closed, got.open_nodes, got.bound, got.nodes) == (False, 1, search.root_bound, 0)
+    assert got.schedule.fleet == 6
+
+
+def test_a_time_limit_in_the_search_gives_feasible_and_a_bound_below_the_optimum(monkeypatch):
+    """The search's first node runs out of time: the result is feasible, with the root's bound."""
+    import uavmilp.milp.sortie.branch as branch
+
+    monkeypatch.setattr(branch.Search, "left", lambda self: -1.0)
+    r = solve(_gap(), "milp", MilpParams(formulation="sortie", time_limit_s=30))
+    assert r.status == "feasible" and r.uavs == 6 and r.bound == 5 and r.verified
+
+
+def test_an_interrupt_in_the_search_returns_the_incumbent_and_the_proven_bound(monkeypatch):
+    search = _search(_gap())
+    calls = [0]
+    original = Pricer.run
+
+    def stop_on_third(self, *a, **kw):
+        calls[0] += 1
+        if calls[0] == 3:
+            raise KeyboardInterrupt
+        return original(self, *a, **kw)
+
+    monkeypatch.setattr(Pricer, "run", stop_on_third)
+    got = search.run()
+    assert got.interrupted and not got.closed and got.open_nodes >= 1
+    assert got.bound == 5 and got.schedule.fleet == 6
