@@ -102,67 +102,71 @@ class SearchOutcome:
 
 
 class BranchMaster(Master):
-    """The sortie master with branching rows after the busy rows, each with an artificial column.
+    """The sortie master with branching rows after the busy rows.
 
-    The artificial of a row (cost ``art_cost``) absorbs its violation, so the restricted master is
-    feasible whatever the rows; it is a relaxation of the node, and its value bounds the node.
+    A row is kept for every flow branched on so far (``quantities``): a node sets the bounds of
+    the rows it constrains and frees the others, so HiGHS keeps its basis from node to node (a
+    bound change leaves it valid; the dual simplex goes on from it). Each row has two artificial
+    columns (cost ``art_cost``, +1 and -1) that absorb a violation, so the restricted master is
+    feasible under any rows; it is a relaxation of the node, and its value bounds the node.
     """
 
     def __init__(self, instance: SlottedInstance, threads: int | None, simplex_strategy: int) -> None:
         super().__init__(instance, threads, simplex_strategy)
-        self.branch: list[BranchRow] = []
+        self.quantities: list[frozenset[Arc]] = []
+        self.index: dict[frozenset[Arc], int] = {}
+        self.branch: tuple[BranchRow, ...] = ()
         self.flight_cols: list[int] = []
-        self.art_cols: list[int] = []  # art_cols[k]: the artificial of branching row k
+        self.flight_arcs: list[frozenset[Arc]] = []  # per flight, its actions (for the branching rows)
+        self.art_cols: list[int] = []  # two per quantity
         self.art_cost = 1.0
 
     def column_of(self, f: Flight) -> np.ndarray:
         base = super().column_of(f)
-        if not self.branch:
+        if not self.quantities:
             return base
-        arcs = set(arcs_of(f))
-        extra = [self.rows + k for k, r in enumerate(self.branch) if not arcs.isdisjoint(r.arcs)]
+        arcs = frozenset(arcs_of(f))
+        extra = [self.rows + k for k, q in enumerate(self.quantities) if not arcs.isdisjoint(q)]
         return np.concatenate([base, np.array(extra, dtype=np.int32)]).astype(np.int32)
 
     def add(self, flights: list[Flight] | tuple[Flight, ...]) -> int:
         before = self.columns
         k = super().add(flights)
         self.flight_cols.extend(range(before, before + k))
+        self.flight_arcs.extend(frozenset(arcs_of(f)) for f in self.flights[len(self.flights) - k :])
         return k
 
-    def set_rows(self, rows: tuple[BranchRow, ...], art_cost: float) -> None:
-        """Replace the branching rows by ``rows`` (coefficients of every column in the pool)."""
+    def _new_quantity(self, q: frozenset[Arc]) -> None:
+        """A free row for the flow through ``q`` (every column's coefficient) and its artificials."""
         h = self.h
-        if self.branch:
-            idx = np.arange(self.rows, self.rows + len(self.branch), dtype=np.int32)
-            h.deleteRows(len(idx), idx)
-        self.branch = list(rows)
-        while len(self.art_cols) < len(rows):
-            h.addCol(art_cost, 0.0, math.inf, 0, np.zeros(0, np.int32), np.zeros(0))
+        row = self.rows + len(self.quantities)
+        cols = [self.flight_cols[i] for i, a in enumerate(self.flight_arcs) if not a.isdisjoint(q)]
+        h.addRow(-math.inf, math.inf, len(cols), np.array(cols, dtype=np.int32), np.ones(len(cols)))
+        for sign in (1.0, -1.0):
+            h.addCol(self.art_cost, 0.0, math.inf, 1, np.array([row], np.int32), np.array([sign]))
             self.art_cols.append(self.columns)
             self.columns += 1
+        self.index[q] = len(self.quantities)
+        self.quantities.append(q)
+
+    def set_rows(self, rows: tuple[BranchRow, ...], art_cost: float) -> None:
+        """The node's branching rows: their flows bounded, every other flow free."""
+        for r in rows:
+            if r.arcs not in self.index:
+                self._new_quantity(r.arcs)
+        self.branch = rows
+        k = len(self.quantities)
+        lower, upper = np.full(k, -math.inf), np.full(k, math.inf)
+        for r in rows:
+            i = self.index[r.arcs]
+            if r.sense == "<=":
+                upper[i] = min(upper[i], float(r.rhs))
+            else:
+                lower[i] = max(lower[i], float(r.rhs))
+        if k:
+            idx = np.arange(self.rows, self.rows + k, dtype=np.int32)
+            self.h.changeRowsBounds(k, idx, lower, upper)
         self.set_art_cost(art_cost)
-        if not rows:
-            return
-        fl_arcs = [set(arcs_of(f)) for f in self.flights]
-        lower, upper, starts, ind, val = [], [], [], [], []
-        for k, r in enumerate(rows):
-            starts.append(len(ind))
-            cols = [self.flight_cols[i] for i, a in enumerate(fl_arcs) if not a.isdisjoint(r.arcs)]
-            ind.extend(cols)
-            val.extend([1.0] * len(cols))
-            ind.append(self.art_cols[k])
-            val.append(-1.0 if r.sense == "<=" else 1.0)
-            lower.append(-math.inf if r.sense == "<=" else float(r.rhs))
-            upper.append(float(r.rhs) if r.sense == "<=" else math.inf)
-        h.addRows(
-            len(rows),
-            np.array(lower),
-            np.array(upper),
-            len(ind),
-            np.array(starts, dtype=np.int32),
-            np.array(ind, dtype=np.int32),
-            np.array(val),
-        )
 
     def set_art_cost(self, cost: float) -> None:
         self.art_cost = cost
@@ -172,26 +176,33 @@ class BranchMaster(Master):
 
     def branch_duals(self) -> np.ndarray:
         y = np.asarray(self.h.getSolution().row_dual, dtype=float)
-        return y[self.rows : self.rows + len(self.branch)]
+        return y[self.rows : self.rows + len(self.quantities)]
 
     def arc_cost(self, y: np.ndarray) -> np.ndarray | None:
         """The pricing's extra cost per action: HiGHS's reduced cost c - A^T y takes -y_r for
-        every sortie using an action of row r."""
-        if not self.branch:
+        every sortie using an action of row r (a free row has y_r = 0)."""
+        if not self.quantities:
             return None
         n, horizon = self.inst.subareas, self.inst.horizon
         cost = np.zeros((horizon + 1, n + 1, n + 1))
-        for r, yr in zip(self.branch, y):
-            for t, a, b in r.arcs:
-                cost[t, a, b] -= yr
+        for q, yr in zip(self.quantities, y):
+            if yr != 0.0:
+                for t, a, b in q:
+                    cost[t, a, b] -= yr
         return cost
 
     def art_in_use(self) -> bool:
-        if not self.branch:
+        if not self.art_cols:
             return False
         x = np.asarray(self.h.getSolution().col_value)
-        return bool(x[self.art_cols[: len(self.branch)]].max() > _ART_IN_USE)
+        return bool(x[self.art_cols].max() > _ART_IN_USE)
 
+    def fix_artificials(self, fixed: bool) -> None:
+        """Artificials at 0 (for a node MIP) or free again."""
+        if self.art_cols:
+            idx = np.array(self.art_cols, dtype=np.int32)
+            upper = np.zeros(len(idx)) if fixed else np.full(len(idx), math.inf)
+            self.h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), upper)
 
 def reduced_cost_at(
     inst: SlottedInstance, f: Flight, pi: np.ndarray, w: np.ndarray, arc_cost: np.ndarray | None
@@ -430,9 +441,7 @@ class Search:
         h = master.h
         cols = np.array(master.flight_cols, dtype=np.int32)
         h.changeColsIntegrality(len(cols), cols, np.ones(len(cols), dtype=np.uint8))
-        art = np.array(master.art_cols[: len(master.branch)], dtype=np.int32)
-        if len(art):
-            h.changeColsBounds(len(art), art, np.zeros(len(art)), np.zeros(len(art)))
+        master.fix_artificials(True)
         h.changeColBounds(0, float(node.bound), float(self.upper - 1))
         try:
             left = max(1e-3, self.left())
@@ -440,8 +449,7 @@ class Search:
             mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", h.getRunTime() + left)])
         finally:
             h.changeColsIntegrality(len(cols), cols, np.zeros(len(cols), dtype=np.uint8))
-            if len(art):
-                h.changeColsBounds(len(art), art, np.zeros(len(art)), np.full(len(art), math.inf))
+            master.fix_artificials(False)
             h.changeColBounds(0, 0.0, math.inf)
         if mip.x is not None:
             x = np.rint(np.asarray(mip.x)[cols])

@@ -1,0 +1,132 @@
+"""Branch-and-price on the sortie model: with and without the search, against the aggregated model.
+
+    python benchmarks/sortie_bnp.py [--time-limit 60] [--names line-6-T36,random-6-s1-T36]
+
+For each slotted instance of ``benchmarks/exact_scale.py`` named (default: line-4..6 and
+random-6-s1..s3 at T = 36), the sortie model first runs without branching (``Sortie(branch=False)``,
+the root column generation and its restricted master MIP). Rows whose rounded-up root bound
+meets the best schedule need no search and are listed as skipped. On the others three runs, each
+within ``--time-limit`` seconds on one HiGHS thread, from the best verified heuristic schedule
+(``spares``, ``cle``):
+
+* ``root``: the sortie model without branching (the run above);
+* ``b&p``: the sortie model with branch-and-price (``Sortie()``, the default);
+* ``aggregated``: the default MILP run (``uavmilp.solve(inst, "milp")``, aggregated formulation).
+
+Each reports its status (optimal when its bound meets its verified schedule), the interval
+[bound, fleet], nodes (sortie: branch-and-price nodes; aggregated: HiGHS's), and wall-clock
+seconds; ``ratio`` is the b&p seconds over the aggregated seconds. Every schedule is verified.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from uavmilp import solve, verify
+from uavmilp.bounds import combinatorial_bound
+from uavmilp.instance import SlottedInstance
+from uavmilp.milp.params import MilpParams
+from uavmilp.milp.sortie import Sortie
+from uavmilp.progress import silent
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT = "line-4-T36,line-5-T36,line-6-T36,random-6-s1-T36,random-6-s2-T36,random-6-s3-T36"
+
+
+def best_heuristic(inst: SlottedInstance):
+    best = None
+    for method in ("spares", "cle"):
+        r = solve(inst, method)
+        if r.schedule is not None and r.verified and (best is None or r.schedule.fleet < best.fleet):
+            best = r.schedule
+    return best
+
+
+def sortie_run(inst: SlottedInstance, warm, branch: bool, time_limit_s: float) -> dict:
+    t0 = time.perf_counter()
+    out = Sortie(branch=branch, threads=1).solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=warm, time_limit_s=time_limit_s, progress=silent()
+    )
+    seconds = time.perf_counter() - t0
+    sched = out.schedule if out.schedule is not None and out.schedule.fleet < warm.fleet else warm
+    assert verify(inst, sched).ok, "a schedule the verifier rejects"
+    bound = out.bound or 0
+    return {
+        "status": "optimal" if bound >= sched.fleet else "feasible",
+        "interval": f"[{bound}, {sched.fleet}]",
+        "nodes": out.nodes,
+        "open": out.open_nodes,
+        "s": round(seconds, 2),
+        "bound": bound,
+    }
+
+
+def aggregated_run(inst: SlottedInstance, time_limit_s: float) -> dict:
+    t0 = time.perf_counter()
+    r = solve(inst, "milp", MilpParams(time_limit_s=time_limit_s, threads=1))
+    seconds = time.perf_counter() - t0
+    assert r.schedule is None or r.verified
+    return {
+        "status": str(r.status),
+        "interval": f"[{r.bound}, {r.uavs}]",
+        "nodes": getattr(r.stats, "nodes", None),
+        "s": round(seconds, 2),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--time-limit", type=float, default=60.0)
+    ap.add_argument("--names", default=DEFAULT)
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from exact_scale import instances
+
+    names = set(args.names.split(","))
+    rows, skipped = [], []
+    for inst in instances(names=names):
+        warm = best_heuristic(inst)
+        if warm is None:
+            skipped.append(f"{inst.name} (no heuristic schedule)")
+            continue
+        root = sortie_run(inst, warm, False, args.time_limit)
+        if root["bound"] >= warm.fleet:
+            skipped.append(f"{inst.name} (root bound {root['bound']} meets the heuristic's {warm.fleet})")
+            continue
+        bnp = sortie_run(inst, warm, True, args.time_limit)
+        agg = aggregated_run(inst, args.time_limit)
+        rows.append(
+            {
+                "instance": inst.name,
+                "heuristic": warm.fleet,
+                "root": root["status"],
+                "root interval": root["interval"],
+                "root s": root["s"],
+                "b&p": bnp["status"],
+                "b&p interval": bnp["interval"],
+                "b&p nodes": bnp["nodes"],
+                "b&p open": bnp["open"],
+                "b&p s": bnp["s"],
+                "aggregated": agg["status"],
+                "agg interval": agg["interval"],
+                "agg nodes": agg["nodes"],
+                "agg s": agg["s"],
+                "ratio b&p/agg": round(bnp["s"] / agg["s"], 2) if agg["s"] else None,
+            }
+        )
+        print(pd.DataFrame(rows[-1:]).to_string(index=False), flush=True)
+    print()
+    print(f"time limit {args.time_limit:g} s per run, one HiGHS thread")
+    print(pd.DataFrame(rows).to_markdown(index=False) if rows else "no row with a root bound below the schedule")
+    for s in skipped:
+        print(f"skipped: {s}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
