@@ -136,7 +136,8 @@ def test_the_search_proves_the_optimum_the_root_bound_misses():
     assert (r.status, r.uavs, r.bound) == ("optimal", agg.uavs, agg.uavs)
     assert str(r.bound_source) == "descent"
     step = r.stats.descent[-1]
-    assert (step.fleet, step.outcome, step.engine, step.model) == (agg.uavs - 1, "infeasible", "branch-and-price", "sortie")
+    assert (step.fleet, step.outcome) == (agg.uavs - 1, "infeasible")
+    assert (step.engine, step.model) == ("branch-and-price", "sortie")
     assert r.stats.nodes and r.stats.nodes >= 1 and r.stats.lp_bound == root.bound
     assert verify(inst, r.schedule).ok
 
@@ -181,3 +182,22 @@ def test_an_interrupt_in_the_search_returns_the_incumbent_and_the_proven_bound(m
     got = search.run()
     assert got.interrupted and not got.closed and got.open_nodes >= 1
     assert got.bound == 5 and got.schedule.fleet == 6
+
+
+def test_without_a_time_limit_the_tree_closes_at_the_optimum():
+    inst = _gap()
+    out = Sortie().solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=None, progress=silent()
+    )
+    assert out.tree_closed and out.open_nodes == 0 and out.bound == 6 and out.search_fleet == 6
+    assert out.root_bound == 5 and out.nodes >= 3  # the root and both children of its branching
+
+
+def test_a_node_the_scheme_cannot_split_stays_open_unless_its_mip_meets_its_bound(monkeypatch):
+    """With no flow to branch on (as when every flow is integral but the sorties are not), the node's
+    restricted master MIP finds no 5-UAV schedule: the node stays open and optimality is not claimed."""
+    search = _search(_gap())
+    monkeypatch.setattr(Search, "choose", lambda self, support: None)
+    got = search.run()
+    assert (got.closed, got.open_nodes, got.bound, got.nodes) == (False, 1, 5, 1)
+    assert "stay open" in got.message and got.schedule.fleet == 6

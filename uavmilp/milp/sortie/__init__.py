@@ -24,7 +24,8 @@ When the rounded-up bound stays below the best verified fleet and time is left, 
 branch-and-price search (:mod:`.branch`) runs on: its closed tree proves the
 incumbent optimal; an open one leaves the least bound over its open nodes.
 
-Horizon mode only. Modules: :mod:`.branch` (the branch-and-price search), :mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`,
+Horizon mode only. Modules: :mod:`.branch` (the branch-and-price search),
+:mod:`.flight` (the columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`,
 :mod:`.profile` (time-profile duals for the timeline bound).
 """
 
@@ -297,9 +298,9 @@ class _Run:
     def branch_and_price(self) -> None:
         """The search of :mod:`.branch` from the best verified schedule, when the bound is below it."""
         best = self.warm
-        if self.schedule is not None and (best is None or self.schedule.fleet < best.fleet):
-            if verify(self.inst, self.schedule).ok:
-                best = self.schedule
+        better = self.schedule is not None and (best is None or self.schedule.fleet < best.fleet)
+        if better and self.schedule is not None and verify(self.inst, self.schedule).ok:
+            best = self.schedule
         root = self.bound() or self.fleet_bound
         if best is None or root >= best.fleet:
             return
@@ -631,10 +632,10 @@ __all__ = [
     "Master",
     "Pricer",
     "Pricing",
-    "Sortie",
-    "SortieOutcome",
     "Search",
     "SearchOutcome",
+    "Sortie",
+    "SortieOutcome",
     "chain_bound",
     "chain_duals",
     "decode",

@@ -44,6 +44,7 @@ Arc = tuple[int, int, int]  # (slot, src, dst); src == dst a cover, 0 the statio
 
 _INT_TOL = 1e-6  # a flow within this of an integer is integral
 _ART_IN_USE = 1e-9
+_NODE_MIP_SHARE = 0.25  # of the time left, for the restricted master MIP of a node with integral flows
 
 
 def arcs_of(flight: Flight) -> tuple[Arc, ...]:
@@ -62,9 +63,6 @@ class BranchRow:
     arcs: frozenset[Arc]
     sense: str  # "<=" or ">="
     rhs: int
-
-    def describe(self) -> str:
-        return f"{self.what} {sorted(self.arcs)[0] if self.what == 'move' else min(a[0] for a in self.arcs)} {self.sense} {self.rhs}"
 
 
 @dataclass(frozen=True)
@@ -204,6 +202,7 @@ class BranchMaster(Master):
             upper = np.zeros(len(idx)) if fixed else np.full(len(idx), math.inf)
             self.h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), upper)
 
+
 def reduced_cost_at(
     inst: SlottedInstance, f: Flight, pi: np.ndarray, w: np.ndarray, arc_cost: np.ndarray | None
 ) -> float:
@@ -317,7 +316,10 @@ class Search:
                 f"solution at their bound stay open after {self.nodes} nodes, bound {bound}"
             )
         else:
-            msg = f"branch-and-price stopped (time or node limit) after {self.nodes} nodes, {open_nodes} open, bound {bound}"
+            msg = (
+                f"branch-and-price stopped (time or node limit) after {self.nodes} nodes, "
+                f"{open_nodes} open, bound {bound}"
+            )
         self.progress.say(msg)
         return SearchOutcome(
             schedule=self.incumbent,
@@ -444,9 +446,11 @@ class Search:
         master.fix_artificials(True)
         h.changeColBounds(0, float(node.bound), float(self.upper - 1))
         try:
-            left = max(1e-3, self.left())
-            clock = Clock(left)
-            mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", h.getRunTime() + left)])
+            # At most a quarter of the time left: the node stays open if the MIP has not settled it.
+            left = max(1e-3, self.left() * _NODE_MIP_SHARE)
+            clock = Clock(left if math.isfinite(left) else None)
+            limit = h.getRunTime() + left if math.isfinite(left) else math.inf
+            mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", limit)])
         finally:
             h.changeColsIntegrality(len(cols), cols, np.zeros(len(cols), dtype=np.uint8))
             master.fix_artificials(False)
