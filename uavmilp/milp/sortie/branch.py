@@ -405,10 +405,10 @@ class Search:
                 flow[a] = flow.get(a, 0.0) + v
         dep: dict[int, float] = {}
         arr: dict[int, float] = {}
-        for (t, a, b), v in flow.items():
-            if a == 0:
+        for (t, src, dst), v in flow.items():
+            if src == 0:
                 dep[t] = dep.get(t, 0.0) + v
-            elif b == 0:
+            elif dst == 0:
                 arr[t] = arr.get(t, 0.0) + v
         n = self.inst.subareas
         families: list[tuple[str, dict[int, float], list[frozenset[Arc]]]] = [
