@@ -88,11 +88,12 @@ def _lp(master: BranchMaster) -> float:
     return got[0]
 
 
-def test_a_node_lp_by_column_generation_equals_the_lp_over_every_sortie():
+@pytest.mark.parametrize("order", [("depart",), ("arrive",), ("move",)])
+def test_a_node_lp_by_column_generation_equals_the_lp_over_every_sortie(order):
     inst = _gap()
     flights = all_sorties(inst)
-    search = _search(inst)
-    # The root LP's most fractional departure count, as the search would branch on it.
+    search = _search(inst, order=order)
+    # The root LP's most fractional flow of the family, as the search would branch on it.
     value, x, in_use = search.node_lp(())
     support = [(f, float(v)) for f, v in zip(search.master.flights, x[search.master.flight_cols]) if v > 1e-9]
     pair = search.choose(support)
@@ -110,6 +111,7 @@ def test_a_node_lp_by_column_generation_equals_the_lp_over_every_sortie():
         assert node_value == pytest.approx(brute, abs=1e-7)
         moved += node_value > value + 1e-7
     assert moved >= 1  # the rows bite: the test compares constrained LPs, not the root's twice
+    assert pair[0].what == order[0]
 
 
 def test_branch_rows_count_the_sorties_using_their_actions():
@@ -201,3 +203,24 @@ def test_a_node_the_scheme_cannot_split_stays_open_unless_its_mip_meets_its_boun
     got = search.run()
     assert (got.closed, got.open_nodes, got.bound, got.nodes) == (False, 1, 5, 1)
     assert "stay open" in got.message and got.schedule.fleet == 6
+
+
+def test_an_unknown_branching_family_is_an_input_error():
+    from uavmilp.errors import InputError
+
+    with pytest.raises(InputError, match="branch_order"):
+        Sortie(branch_order=("stay",))
+    with pytest.raises(InputError, match="branch_order"):
+        Sortie(branch_order=())
+
+
+@pytest.mark.parametrize("order", [("depart", "arrive", "move"), ("arrive",), ("move",)])
+def test_every_branching_order_proves_the_same_optimum(order):
+    """Departures or arrivals alone may leave nodes the scheme cannot split: those stay open."""
+    inst = _gap()
+    out = Sortie(branch_order=order).solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=30, progress=silent()
+    )
+    assert out.bound is not None and out.bound <= 6
+    if len(order) == 3 or order == ("move",):
+        assert out.tree_closed and out.bound == 6

@@ -40,12 +40,13 @@ from typing import Any
 import numpy as np
 
 from ...bounds import sortie_cover_cap
+from ...errors import InputError
 from ...instance import SlottedInstance
 from ...progress import Clock, Progress
 from ...schedule import Schedule
 from ...verify import verify
 from ..highs import ceil_bound, set_start, solve_mip
-from .branch import Search, SearchOutcome
+from .branch import FAMILIES, ORDER, Search, SearchOutcome
 from .decode import decode
 from .flight import Flight, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, lagrangian_bound, reduced_cost
@@ -149,9 +150,10 @@ class Sortie:
     time_profile
         Before the first iteration, the timeline bound at the time-profile duals too
         (:func:`time_profile_duals`).
-    branch, node_limit
+    branch, node_limit, branch_order
         Branch-and-price (:mod:`.branch`) after the root when its bound is below the best
-        verified fleet; at most ``node_limit`` nodes (None: no limit).
+        verified fleet; at most ``node_limit`` nodes (None: no limit); the branching families
+        in order (``"depart"``, ``"arrive"``, ``"move"``; default: single moves only).
     branch_mip_share
         With ``branch``, the root's restricted master MIP gets at most this share of the time
         left (the search needs the rest).
@@ -180,6 +182,7 @@ class Sortie:
         branch: bool = True,
         node_limit: int | None = None,
         branch_mip_share: float = 0.5,
+        branch_order: tuple[str, ...] = ORDER,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -198,6 +201,12 @@ class Sortie:
         self.branch = branch
         self.node_limit = node_limit
         self.branch_mip_share = branch_mip_share
+        for what in branch_order:
+            if what not in FAMILIES:
+                raise InputError("branch_order", what, f"must be one of {', '.join(FAMILIES)}")
+        if not branch_order:
+            raise InputError("branch_order", branch_order, "must name at least one family")
+        self.branch_order = tuple(branch_order)
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -318,6 +327,7 @@ class _Run:
             columns_per_iteration=self.form.columns_per_iteration,
             per_key=self.form.per_key,
             node_limit=self.form.node_limit,
+            order=self.form.branch_order,
         )
         self.search = self.searching.run()
         self.searching = None

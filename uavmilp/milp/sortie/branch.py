@@ -6,10 +6,10 @@ U - 1 UAVs?": the fleet branch F >= U is closed by the incumbent, so only the
 F <= U - 1 side is searched, and a node is pruned as soon as its rounded-up
 bound reaches U (its LP with F <= U - 1 would be infeasible).
 
-Branching rows are aggregated flows of the time-expanded network, in this
-order: departures per slot d_s (the sorties whose move out is in slot s), then
-arrivals per slot a_s, then single moves (i -> j in slot t, the station
-included). Each is a sum over sorties of 0/1 coefficients given by the
+Branching rows are flows of the time-expanded network: single moves (i -> j
+in slot t, the station included: departures and flights home per subarea), by
+default; departures per slot d_s and arrivals per slot a_s (aggregated) can
+come first (``order``). Each is a sum over sorties of 0/1 coefficients given by the
 sortie's actions, so its row's dual is a cost on one (slot, source,
 destination) action: the pricing takes it as ``arc_cost``
 (:meth:`Pricer.run`) and stays exact. Hence a node's LP value, once pricing
@@ -44,6 +44,11 @@ Arc = tuple[int, int, int]  # (slot, src, dst); src == dst a cover, 0 the statio
 
 _INT_TOL = 1e-6  # a flow within this of an integer is integral
 _ART_IN_USE = 1e-9
+# The branching families, first to last. Single moves alone (which include the departures and the
+# flights home per subarea) took 31 nodes on random-6-s1-T36 where departures, arrivals, then moves
+# took 177 (docs/formulation.md); ("depart", "arrive", "move") is the aggregated-first order.
+ORDER = ("move",)
+FAMILIES = ("depart", "arrive", "move")
 _NODE_MIP_SHARE = 0.25  # of the time left, for the restricted master MIP of a node with integral flows
 
 
@@ -242,7 +247,9 @@ class Search:
         columns_per_iteration: int = 200,
         per_key: int = 1,
         node_limit: int | None = None,
+        order: tuple[str, ...] = ORDER,
     ) -> None:
+        self.order = order
         self.inst, self.progress, self.deadline = instance, progress, deadline
         self.incumbent = incumbent
         self.root_bound = root_bound
@@ -398,7 +405,7 @@ class Search:
         self.push((*node.rows, hi), bound, depth)
 
     def choose(self, support: list[tuple[Flight, float]]) -> tuple[BranchRow, BranchRow] | None:
-        """The most fractional flow of the first family with one: departures, arrivals, moves."""
+        """The most fractional flow of the first family (in ``self.order``) with one."""
         flow: dict[Arc, float] = {}
         for f, v in support:
             for a in arcs_of(f):
@@ -411,21 +418,17 @@ class Search:
             elif dst == 0:
                 arr[t] = arr.get(t, 0.0) + v
         n = self.inst.subareas
-        families: list[tuple[str, dict[int, float], list[frozenset[Arc]]]] = [
-            ("depart", dep, [frozenset((t, 0, j) for j in range(1, n + 1)) for t in sorted(dep)]),
-            ("arrive", arr, [frozenset((t, j, 0) for j in range(1, n + 1)) for t in sorted(arr)]),
-        ]
-        for what, values, sets in families:
-            best = self.most_fractional([(s, values[min(a[0] for a in s)]) for s in sets])
+        families: dict[str, list[tuple[frozenset[Arc], float]]] = {
+            "depart": [(frozenset((t, 0, j) for j in range(1, n + 1)), dep[t]) for t in sorted(dep)],
+            "arrive": [(frozenset((t, j, 0) for j in range(1, n + 1)), arr[t]) for t in sorted(arr)],
+            "move": [(frozenset([a]), v) for a, v in sorted(flow.items()) if a[1] != a[2]],
+        }
+        for what in self.order:
+            best = self.most_fractional(families[what])
             if best is not None:
                 s, v = best
                 return BranchRow(what, s, "<=", math.floor(v)), BranchRow(what, s, ">=", math.ceil(v))
-        moves = [(frozenset([a]), v) for a, v in sorted(flow.items()) if a[1] != a[2]]
-        best = self.most_fractional(moves)
-        if best is None:
-            return None
-        s, v = best
-        return BranchRow("move", s, "<=", math.floor(v)), BranchRow("move", s, ">=", math.ceil(v))
+        return None
 
     @staticmethod
     def most_fractional(items: list[tuple[frozenset[Arc], float]]) -> tuple[frozenset[Arc], float] | None:
