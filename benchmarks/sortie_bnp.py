@@ -4,13 +4,14 @@
 
 For each slotted instance of ``benchmarks/exact_scale.py`` named (default: line-4..6 and
 random-6-s1..s3 at T = 36), the sortie model first runs without branching (``Sortie(branch=False)``,
-the root column generation and its restricted master MIP). Rows whose rounded-up root bound
-meets the best schedule need no search and are listed as skipped. On the others three runs, each
+the root column generation and its restricted master MIP). Rows where that is already optimal
+(its rounded-up bound meets its best schedule) need no search and are listed as skipped. On the others three runs, each
 within ``--time-limit`` seconds on one HiGHS thread, from the best verified heuristic schedule
 (``spares``, ``cle``):
 
 * ``root``: the sortie model without branching (the run above);
-* ``b&p``: the sortie model with branch-and-price (``Sortie()``, the default);
+* ``b&p``: the sortie model with branch-and-price (``Sortie()``, the default: single moves);
+* ``d,a,m``: the same, branching on departures per slot, then arrivals per slot, then moves;
 * ``aggregated``: the default MILP run (``uavmilp.solve(inst, "milp")``, aggregated formulation).
 
 Each reports its status (optimal when its bound meets its verified schedule), the interval
@@ -35,7 +36,11 @@ from uavmilp.milp.sortie import Sortie
 from uavmilp.progress import silent
 
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULT = "line-4-T36,line-5-T36,line-6-T36,random-6-s1-T36,random-6-s2-T36,random-6-s3-T36"
+DEFAULT = ",".join(
+    [f"line-{n}-T{h}" for h in (36, 48) for n in (4, 5, 6)]
+    + [f"random-6-s{s}-T{h}" for h in (36, 48) for s in (1, 2, 3)]
+)
+AGGREGATED_FIRST = ("depart", "arrive", "move")
 
 
 def best_heuristic(inst: SlottedInstance):
@@ -47,9 +52,10 @@ def best_heuristic(inst: SlottedInstance):
     return best
 
 
-def sortie_run(inst: SlottedInstance, warm, branch: bool, time_limit_s: float) -> dict:
+def sortie_run(inst: SlottedInstance, warm, branch: bool, time_limit_s: float, order=None) -> dict:
     t0 = time.perf_counter()
-    out = Sortie(branch=branch, threads=1).solve(
+    kw = {} if order is None else {"branch_order": order}
+    out = Sortie(branch=branch, threads=1, **kw).solve(
         inst, fleet_bound=combinatorial_bound(inst) or 1, warm=warm, time_limit_s=time_limit_s, progress=silent()
     )
     seconds = time.perf_counter() - t0
@@ -74,7 +80,8 @@ def aggregated_run(inst: SlottedInstance, time_limit_s: float) -> dict:
     return {
         "status": str(r.status),
         "interval": f"[{r.bound}, {r.uavs}]",
-        "nodes": getattr(r.stats, "nodes", None),
+        # HiGHS's branch-and-bound nodes over the steps of the feasibility descent.
+        "nodes": sum(step.nodes or 0 for step in getattr(r.stats, "descent", ())),
         "s": round(seconds, 2),
     }
 
@@ -95,10 +102,11 @@ def main(argv: list[str] | None = None) -> int:
             skipped.append(f"{inst.name} (no heuristic schedule)")
             continue
         root = sortie_run(inst, warm, False, args.time_limit)
-        if root["bound"] >= warm.fleet:
-            skipped.append(f"{inst.name} (root bound {root['bound']} meets the heuristic's {warm.fleet})")
+        if root["status"] == "optimal":
+            skipped.append(f"{inst.name} (the root alone is optimal: {root['interval']}, heuristic {warm.fleet})")
             continue
         bnp = sortie_run(inst, warm, True, args.time_limit)
+        first = sortie_run(inst, warm, True, args.time_limit, AGGREGATED_FIRST)
         agg = aggregated_run(inst, args.time_limit)
         rows.append(
             {
@@ -112,6 +120,10 @@ def main(argv: list[str] | None = None) -> int:
                 "b&p nodes": bnp["nodes"],
                 "b&p open": bnp["open"],
                 "b&p s": bnp["s"],
+                "d,a,m": first["status"],
+                "d,a,m interval": first["interval"],
+                "d,a,m nodes": first["nodes"],
+                "d,a,m s": first["s"],
                 "aggregated": agg["status"],
                 "agg interval": agg["interval"],
                 "agg nodes": agg["nodes"],
