@@ -29,6 +29,7 @@ from pathlib import Path
 import pandas as pd
 
 from uavmilp import solve, verify
+from uavmilp.solving import Interrupted
 from uavmilp.bounds import combinatorial_bound
 from uavmilp.instance import SlottedInstance
 from uavmilp.milp.params import MilpParams
@@ -74,7 +75,11 @@ def sortie_run(inst: SlottedInstance, warm, branch: bool, time_limit_s: float, o
 
 def aggregated_run(inst: SlottedInstance, time_limit_s: float) -> dict:
     t0 = time.perf_counter()
-    r = solve(inst, "milp", MilpParams(time_limit_s=time_limit_s, threads=1))
+    try:
+        r = solve(inst, "milp", MilpParams(time_limit_s=time_limit_s, threads=1))
+    except Interrupted as stop:  # reported as such (a Ctrl-C, or an interrupt the run saw)
+        r = stop.result
+        print(f"{inst.name}: the aggregated run was interrupted: {r.message}", file=sys.stderr)
     seconds = time.perf_counter() - t0
     assert r.schedule is None or r.verified
     return {
