@@ -29,12 +29,12 @@ from pathlib import Path
 import pandas as pd
 
 from uavmilp import solve, verify
-from uavmilp.solving import Interrupted
 from uavmilp.bounds import combinatorial_bound
 from uavmilp.instance import SlottedInstance
 from uavmilp.milp.params import MilpParams
 from uavmilp.milp.sortie import Sortie
 from uavmilp.progress import silent
+from uavmilp.solving import Interrupted
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT = ",".join(
