@@ -224,3 +224,9 @@ def test_every_branching_order_proves_the_same_optimum(order):
     assert out.bound is not None and out.bound <= 6
     if len(order) == 3 or order == ("move",):
         assert out.tree_closed and out.bound == 6
+
+
+def test_an_interrupt_before_the_first_node_keeps_the_root_bound():
+    search = _search(_gap())
+    got = search.finish(interrupted=True)
+    assert got.interrupted and not got.closed and got.open_nodes == 1 and got.bound == 5

@@ -264,6 +264,7 @@ class Search:
         self.current: _Node | None = None
         self.count = 0
         self.t0 = time.perf_counter()
+        self.push((), root_bound, 0)  # from here on every unsettled node is in the heap or current
 
     @property
     def upper(self) -> int:
@@ -280,16 +281,17 @@ class Search:
         return min([self.upper, *cands])
 
     def run(self) -> SearchOutcome:
-        self.push((), self.root_bound, 0)
         interrupted = False
         try:
             while self.heap:
                 if self.left() <= 0 or (self.node_limit is not None and self.nodes >= self.node_limit):
                     break
-                node = heapq.heappop(self.heap)
+                # Current before the pop: an interrupt in between counts the node twice, never zero times.
+                node = self.current = self.heap[0]
+                heapq.heappop(self.heap)
                 if node.bound >= self.upper:
+                    self.current = None
                     continue  # the incumbent improved past it
-                self.current = node
                 try:
                     self.solve_node(node)
                 except _NodeOpen:
