@@ -20,12 +20,17 @@ columns), decoded to a :class:`~uavmilp.schedule.Schedule` by assigning
 sorties to UAVs greedily by their station times. A restricted master gives
 schedules, never bounds.
 
+When the rounded-up bound stays below the best verified fleet and time is left, a
+branch-and-price search (:mod:`.branch`, horizon mode) runs on: its closed tree proves the
+incumbent optimal; an open one leaves the least bound over its open nodes.
+
 Periodic mode: the same model on the cycle (cover and busy rows for slots
 0..P-1, sorties departing in 0..P-1 and wrapping mod P), the LP and the
-Lagrangian bounds as in horizon mode; the UAV-timeline bound is horizon mode's
-only (docs/formulation.md, "Periodic mode"). Modules: :mod:`.flight` (the
-columns), :mod:`.pricing`, :mod:`.master`, :mod:`.decode`, :mod:`.profile`
-(time-profile duals for the timeline bound).
+Lagrangian bounds as in horizon mode; the UAV-timeline bound and the search are
+horizon mode's only (docs/formulation.md, "Periodic mode"). Modules:
+:mod:`.branch` (the branch-and-price search), :mod:`.flight` (the columns),
+:mod:`.pricing`, :mod:`.master`, :mod:`.decode`, :mod:`.profile` (time-profile
+duals for the timeline bound).
 """
 
 from __future__ import annotations
@@ -39,10 +44,13 @@ from typing import Any
 import numpy as np
 
 from ...bounds import sortie_cover_cap
+from ...errors import InputError
 from ...instance import SlottedInstance
 from ...progress import Clock, Progress
 from ...schedule import Schedule
+from ...verify import verify
 from ..highs import ceil_bound, set_start, solve_mip
+from .branch import FAMILIES, ORDER, Search, SearchOutcome
 from .decode import decode, decode_periodic
 from .flight import Flight, busy_slots, cover_slots, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost
@@ -84,6 +92,16 @@ class SortieOutcome:
         part of ``lagrangian_bound``, which is at least as large.
     chain_s
         Seconds in timeline pricing (included in ``pricing_s``).
+    nodes, open_nodes
+        Branch-and-price nodes solved, and left open (0 and 0 when no search ran).
+    tree_closed
+        The branch-and-price tree closed: ``bound`` is the best fleet, proven by the search.
+    branch_s
+        Seconds in the branch-and-price search.
+    search_fleet
+        The question the closed tree answered no to is ``search_fleet - 1`` UAVs (None: no search).
+    root_bound
+        The column generation's own bound (``bound`` before the search).
     """
 
     schedule: Schedule | None
@@ -102,6 +120,12 @@ class SortieOutcome:
     mip_fleet: int | None = None
     chain_bound: float | None = None
     chain_s: float = 0.0
+    nodes: int = 0
+    open_nodes: int = 0
+    tree_closed: bool = False
+    branch_s: float = 0.0
+    search_fleet: int | None = None
+    root_bound: int | None = None
 
 
 class Sortie:
@@ -130,6 +154,13 @@ class Sortie:
     time_profile
         Before the first iteration, the timeline bound at the time-profile duals too
         (:func:`time_profile_duals`).
+    branch, node_limit, branch_order
+        Branch-and-price (:mod:`.branch`) after the root when its bound is below the best
+        verified fleet; at most ``node_limit`` nodes (None: no limit); the branching families
+        in order (``"depart"``, ``"arrive"``, ``"move"``; default: single moves only).
+    branch_mip_share
+        With ``branch``, the root's restricted master MIP gets at most this share of the time
+        left (the search needs the rest).
     """
 
     name = "sortie"
@@ -152,6 +183,10 @@ class Sortie:
         stop_at_upper: bool = True,
         chain_center: bool = True,
         time_profile: bool = True,
+        branch: bool = True,
+        node_limit: int | None = None,
+        branch_mip_share: float = 0.5,
+        branch_order: tuple[str, ...] = ORDER,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -167,6 +202,15 @@ class Sortie:
         self.stop_at_upper = stop_at_upper
         self.chain_center = chain_center
         self.time_profile = time_profile
+        self.branch = branch
+        self.node_limit = node_limit
+        self.branch_mip_share = branch_mip_share
+        for what in branch_order:
+            if what not in FAMILIES:
+                raise InputError("branch_order", what, f"must be one of {', '.join(FAMILIES)}")
+        if not branch_order:
+            raise InputError("branch_order", branch_order, "must name at least one family")
+        self.branch_order = tuple(branch_order)
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -235,9 +279,16 @@ class _Run:
         self.mip_fleet: int | None = None
         self.message = ""
         self.warm_flights: list[Flight] = [] if warm is None else flights_of(warm)
+        self.search: SearchOutcome | None = None
+        self.searching: Search | None = None
 
     def left(self, deadline: float | None = None) -> float:
         return (self.deadline if deadline is None else deadline) - time.perf_counter()
+
+    @property
+    def branches(self) -> bool:
+        """Branch-and-price after the root: its branching rows are arcs of the horizon's time axis."""
+        return self.form.branch and self.inst.mode == "horizon"
 
     def go(self) -> SortieOutcome:
         try:
@@ -248,9 +299,45 @@ class _Run:
                 self.integer()
             else:
                 self.message = self.message or "time limit"
+            if not self.met and self.branches and self.left() > 0:
+                self.branch_and_price()
         except KeyboardInterrupt:
+            if self.searching is not None:
+                self.search = self.searching.finish(interrupted=True)
             return self.outcome(f"interrupted after {self.iterations} iterations", interrupted=True)
+        if self.search is not None and self.search.interrupted:
+            return self.outcome(self.message, interrupted=True)
         return self.outcome(self.message)
+
+    def branch_and_price(self) -> None:
+        """The search of :mod:`.branch` from the best verified schedule, when the bound is below it."""
+        best = self.warm
+        better = self.schedule is not None and (best is None or self.schedule.fleet < best.fleet)
+        if better and self.schedule is not None and verify(self.inst, self.schedule).ok:
+            best = self.schedule
+        root = self.bound() or self.fleet_bound
+        if best is None or root >= best.fleet:
+            return
+        pool = [] if self.master is None else list(self.master.flights)
+        self.progress.say(f"branch-and-price from bound {root} to incumbent {best.fleet}")
+        self.searching = Search(
+            self.inst,
+            pool,
+            best,
+            root,
+            self.deadline,
+            self.progress,
+            threads=self.form.threads,
+            simplex_strategy=self.form.simplex_strategy,
+            columns_per_iteration=self.form.columns_per_iteration,
+            per_key=self.form.per_key,
+            node_limit=self.form.node_limit,
+            order=self.form.branch_order,
+        )
+        self.search = self.searching.run()
+        self.searching = None
+        self.schedule = self.search.schedule
+        self.message = (self.message + "; " if self.message else "") + self.search.message
 
     def generate(self) -> None:
         inst, form, progress = self.inst, self.form, self.progress
@@ -516,6 +603,8 @@ class _Run:
         with self.progress.phase("sortie MIP", f"restricted master over {len(master.flights)} sorties"):
             # HiGHS's time_limit counts the master's earlier runs too: set it from the run time so far.
             left = max(1e-3, self.left())
+            if self.branches and math.isfinite(left):
+                left *= self.form.branch_mip_share  # the rest for branch-and-price
             clock = Clock(left)
             mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", h.getRunTime() + left)])
         self.mip_s += time.perf_counter() - t
@@ -533,9 +622,12 @@ class _Run:
         if clock.interrupted:
             raise KeyboardInterrupt  # the schedule so far is kept: outcome() reports it
 
-    def bound(self) -> int | None:
+    def bound(self, root: bool = False) -> int | None:
+        """The proven bound (``root``: the column generation's, without the search's)."""
         cands = [ceil_bound(v) for v in (self.lp_value, self.lagr) if v is not None]
         got = [c for c in cands if c is not None]
+        if self.search is not None and not root:
+            got.append(self.search.bound)
         best = max(got) if got else None
         return best if best is not None and best >= 1 else None  # a bound below one UAV says nothing
 
@@ -557,6 +649,12 @@ class _Run:
             mip_fleet=self.mip_fleet,
             chain_bound=self.chain_lagr,
             chain_s=round(self.chain_s, 4),
+            nodes=0 if self.search is None else self.search.nodes,
+            open_nodes=0 if self.search is None else self.search.open_nodes,
+            tree_closed=self.search is not None and self.search.closed,
+            branch_s=0.0 if self.search is None else self.search.seconds,
+            search_fleet=None if self.search is None else self.search.schedule.fleet,
+            root_bound=self.bound(root=True),
         )
 
 
@@ -566,6 +664,8 @@ __all__ = [
     "Master",
     "Pricer",
     "Pricing",
+    "Search",
+    "SearchOutcome",
     "Sortie",
     "SortieOutcome",
     "chain_bound",

@@ -113,7 +113,7 @@ class Master:
         pi = dual_array(self.inst)
         pi[1:, self.slots.start : self.slots.stop] = y[: self.n_cover].reshape(self.inst.subareas, len(self.slots))
         # HiGHS: reduced cost = c - A^T y; a binding <= row of a minimisation has y <= 0.
-        w = np.maximum(0.0, -y[self.busy0 :])
+        w = np.maximum(0.0, -y[self.busy0 : self.rows])  # rows past self.rows: branching rows (.branch)
         return float(h.getInfo().objective_function_value), pi, w
 
     def artificial_in_use(self) -> bool:
