@@ -15,6 +15,7 @@ import scipy.sparse as sp
 
 from uavmilp.errors import InputError
 from uavmilp.generate import Energies, generate
+from uavmilp.milp import highs as highs_mod
 from uavmilp.milp.aggregated import matrix_from_network
 from uavmilp.milp.highs import MatrixModel, ceil_bound, load, new_highs, set_options, solve_mip, termination_map
 from uavmilp.milp.network import build_network
@@ -118,3 +119,16 @@ def test_ceil_bound():
     assert ceil_bound(5.0000000001) == 5  # solver noise above an integer
     assert ceil_bound(5.2) == 6
     assert ceil_bound(None) is None and ceil_bound(float("inf")) is None
+
+
+def test_a_deadline_overrun_stopped_by_the_race_is_a_time_limit_not_an_interrupt(monkeypatch):
+    """HiGHS does not always stop at its own time_limit (its root LP and sub-MIPs check it rarely);
+    the race then stops it through its callbacks, and HiGHS says "interrupted". That is the
+    deadline, not a Ctrl-C: line-6-T36 with HiGHS's own limit out of the way, stopped by the race."""
+    monkeypatch.setattr(highs_mod, "OVERRUN_S", 0.0)
+    monkeypatch.setattr(highs_mod, "GRACE_S", 60.0)  # never abandoned: stopped through its callbacks
+    h = load(_slow_model(), [("threads", 1)])
+    clock = Clock(1.0)
+    run = solve_mip(h, clock, None, silent(), options=[("time_limit", 1e6)])
+    assert not clock.interrupted and run.highs_status == "Interrupted by user"
+    assert run.termination == Termination.TIME_LIMIT

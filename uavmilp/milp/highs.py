@@ -450,6 +450,13 @@ def solve_mip(
         for one, w, done in zip(racers, watches, ended)
     ]
     runs += [other.result() for other in others]
+    if not clock.interrupted:
+        # Nobody pressed Ctrl-C: a run the race stopped (its deadline overrun, or another racer's
+        # answer) reached a limit, and must not read as the user's interrupt.
+        stopped = Termination.INTERRUPTED
+        runs = [
+            dataclasses.replace(r, termination=Termination.TIME_LIMIT) if r.termination == stopped else r for r in runs
+        ]
     return _winner(runs, settled={termination_of(s) for s in settled} | {Termination.GAP_LIMIT})
 
 
