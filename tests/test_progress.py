@@ -34,3 +34,14 @@ def test_silent_progress_prints_nothing():
     p = Progress(None, Clock())
     with p.phase("x"):
         p.say("y")
+
+
+def test_a_cancelled_clock_is_spent_for_itself_and_its_children_not_for_its_parent():
+    parent = Clock(100.0)
+    child = parent.limited(None)
+    grandchild = child.sub(0.5)
+    child.cancel()
+    assert child.cancelled and grandchild.cancelled and not parent.cancelled
+    assert child.left() == 0.0 and grandchild.expired() and child.overrun() == float("inf")
+    assert not child.interrupted and not parent.interrupted  # a withdrawn budget, not a Ctrl-C
+    assert parent.left() > 99.0 and not parent.expired()

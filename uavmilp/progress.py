@@ -43,20 +43,37 @@ class Clock:
         self.limit_s = limit_s
         self._parent = parent
         self._interrupt: threading.Event = threading.Event() if parent is None else parent._interrupt
+        self._cancel = threading.Event()  # this clock's own: its budget withdrawn (see cancel)
 
     def elapsed(self) -> float:
         """Seconds since this clock started."""
         return time.perf_counter() - self.start
 
     def left(self) -> float:
-        """Seconds left (``inf`` without a limit, never below 0)."""
+        """Seconds left (``inf`` without a limit, never below 0; 0 once cancelled)."""
+        if self.cancelled:
+            return 0.0
         own = math.inf if self.limit_s is None else max(0.0, self.limit_s - self.elapsed())
         return own if self._parent is None else min(own, self._parent.left())
 
     def overrun(self) -> float:
-        """Seconds past the deadline (0 before it, or without one)."""
+        """Seconds past the deadline (0 before it, or without one; ``inf`` once cancelled)."""
+        if self.cancelled:
+            return math.inf
         own = 0.0 if self.limit_s is None else max(0.0, self.elapsed() - self.limit_s)
         return own if self._parent is None else max(own, self._parent.overrun())
+
+    @property
+    def cancelled(self) -> bool:
+        """True once this clock or an ancestor was cancelled."""
+        return self._cancel.is_set() or (self._parent is not None and self._parent.cancelled)
+
+    def cancel(self) -> None:
+        """Withdraw this clock's budget: its steps end at once, as at a time limit (not an interrupt).
+
+        For a racer whose question another racer answered; the parent and the run go on.
+        """
+        self._cancel.set()
 
     @property
     def interrupted(self) -> bool:

@@ -244,3 +244,50 @@ def test_periodic_mode_keeps_the_root_and_does_not_branch():
     assert r.stats is not None and r.stats.search == "column generation" and not r.stats.nodes
     exact = solve(inst, "milp", MilpParams(threads=1, time_limit_s=20))
     assert exact.status.value == "optimal" and exact.uavs == 7
+
+
+def test_the_sortie_racer_runs_beside_a_two_core_search_and_the_answer_is_proven():
+    """random-3-s1-T14: the aggregated LP leaves a gap, so with two cores the sortie model's
+    branch-and-price races beside the descent; whichever proves first, the result is the optimum 6
+    with the racer's note, and its verified schedule. With ``sortie_racer=False`` or one core,
+    no racer runs."""
+    inst = _gap()
+    raced = solve(inst, "milp", MilpParams(threads=2, force=True, time_limit_s=30))
+    assert raced.status.value == "optimal" and raced.uavs == 6 and raced.bound == 6 and raced.verified
+    assert raced.stats is not None and any("the sortie model raced beside" in n for n in raced.stats.notes)
+    for params in (MilpParams(threads=2, force=True, sortie_racer=False), MilpParams(threads=1, force=True)):
+        alone = solve(inst, "milp", params)
+        assert alone.uavs == 6 and alone.stats is not None
+        assert not any("raced beside" in n for n in alone.stats.notes)
+
+
+def test_the_racers_answer_combines_the_better_schedule_and_the_larger_bound():
+    """`_combine`: the main search left [5, 7] with the warm start; the racer proved 6 with a schedule
+    of 6 (verified here): optimal, bound from the racer, both proof logs kept."""
+    from uavmilp.milp.solve import MilpOutcome, _combine
+    from uavmilp.progress import Clock
+    from uavmilp.result import BoundSource, MilpStats, ProofStep, Termination
+    from uavmilp.schedule import schedule_from_dict
+
+    inst = _gap()
+    six = solve(inst, "milp", MilpParams(threads=1, force=True)).schedule
+    assert six is not None and six.fleet == 6
+    # The same schedule with one more UAV that flies out to subarea 1 and straight back (it verifies).
+    data = six.to_dict()
+    tc = inst.charge_slots
+    data["actions"].append(["move:0>1", "move:1>0", *["charge"] * tc, *["idle"] * (inst.slots - 2 - tc)])
+    seven = schedule_from_dict(data)
+    assert seven.fleet == 7 and verify(inst, seven).ok
+    step = ProofStep(5, "infeasible", "branch-and-price", "sortie", 3, 0.1)
+    main = MilpOutcome(seven, False, 5, BoundSource.LP, Termination.TIME_LIMIT, None, "", MilpStats("aggregated"))
+    side = MilpOutcome(
+        six, True, 6, BoundSource.DESCENT, Termination.OPTIMAL, None, "", MilpStats("sortie", descent=(step,))
+    )
+
+    class _R:  # what _combine reads of a run
+        instance, clock = inst, Clock()
+
+    out = _combine(_R(), main, side)  # type: ignore[arg-type]
+    assert out.schedule is six and out.from_model and (out.bound, out.bound_source) == (6, BoundSource.DESCENT)
+    assert out.termination == Termination.OPTIMAL and out.stats is not None and out.stats.descent == (step,)
+    assert any("the sortie racer proved it first" in n for n in out.stats.notes)

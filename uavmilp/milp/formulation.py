@@ -186,4 +186,5 @@ class OwnSearch(Protocol):
         warm: Schedule | None,
         time_limit_s: float | None,
         progress: Progress,
+        clock: Clock | None = None,
     ) -> Any: ...

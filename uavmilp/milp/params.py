@@ -59,6 +59,11 @@ class MilpParams:
         two cores or more, one of them runs SCIP on each fixed-fleet question
         of the descent instead of a second HiGHS (docs/bounds.md). Where
         pyscipopt is not installed this changes nothing.
+    sortie_racer
+        Race the sortie model's branch-and-price beside the aggregated
+        model's search, in a thread of its own, when the run has two cores or
+        more and the search starts with a gap (horizon mode): the first proof
+        ends both (docs/bounds.md, "The portfolio").
     formulation
         A name in ``uavmilp.milp.FORMULATIONS``: ``aggregated`` (the
         symmetry-free flow, default) or ``paper`` (the paper's x/y/z model).
@@ -167,6 +172,15 @@ class MilpParams:
             negate=True,
         ),
     )
+    sortie_racer: bool = field(
+        default=True,
+        metadata=_opt(
+            "--no-sortie-racer",
+            "do not race the sortie model's branch-and-price beside the aggregated search (by default it "
+            "runs in a thread of its own where the run has two cores or more and the search starts with a gap)",
+            negate=True,
+        ),
+    )
     force: bool = field(
         default=False,
         metadata=_opt("--force-solve", "solve the MILP even when a heuristic already meets the proven bound"),
@@ -239,7 +253,8 @@ class MilpParams:
             raise InputError("search", self.search, 'must be "descent" or "min-fleet"')
         if self.export is not None and not str(self.export).lower().endswith((".lp", ".mps")):
             raise InputError("export", self.export, "must end in .lp or .mps")
-        for name in ("auto_resolution", "warm_start", "symmetry", "scip", "force", "verbose", "certify"):
+        flags = ("auto_resolution", "warm_start", "symmetry", "scip", "sortie_racer", "force", "verbose", "certify")
+        for name in flags:
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "must be true or false")
 

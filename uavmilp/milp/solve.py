@@ -25,7 +25,9 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -172,6 +174,7 @@ def _own_search(run: _Run, formulation: OwnSearch, spec: BuildSpec, stats: MilpS
             warm=warm,
             time_limit_s=None if math.isinf(left) else left,
             progress=run.progress,
+            clock=run.clock,
         )
     if out.interrupted:
         run.clock.interrupt()
@@ -328,7 +331,102 @@ def _solve_built(run: _Run, model: BuiltModel, spec: BuildSpec, bound: int, stat
         why = "interrupted before the search" if clock.interrupted else "the time limit is spent before the search"
         term = Termination.INTERRUPTED if clock.interrupted else Termination.TIME_LIMIT
         return _keep_warm(warm, bound, source, term, why, stats)
-    return _search(run, h, model, spec, bound, source, stats)
+    return _raced(run, lambda r: _search(r, h, model, spec, bound, source, stats), spec, bound)
+
+
+SORTIE_THREAD = "uavmilp-sortie"
+SIDE_GRACE_S = 5.0  # after the main search ends, how long the sortie racer may take to stop
+
+
+def _side_sortie(run: _Run) -> OwnSearch | None:
+    """The sortie model, where it races beside this run's search (``MilpParams.sortie_racer``)."""
+    if not run.params.sortie_racer or run.formulation.name != "aggregated" or run.instance.mode != "horizon":
+        return None
+    if run.warm is None or not run.trusted or racers(run.params) < 2:
+        return None
+    sortie = FORMULATIONS.get("sortie")
+    if not isinstance(sortie, OwnSearch) or sortie.unsupported(run.instance, run.params) is not None:
+        return None
+    return sortie
+
+
+def _proven(out: MilpOutcome) -> bool:
+    return out.schedule is not None and out.bound is not None and out.bound >= out.schedule.fleet
+
+
+def _raced(run: _Run, search: Callable[[_Run], MilpOutcome], spec: BuildSpec, bound: int) -> MilpOutcome:
+    """The search, with the sortie model's branch-and-price racing beside it where it applies.
+
+    The sortie model runs in a thread of its own on its own clock (the same deadline), silent.
+    Whichever side proves the fleet first cancels the other's clock (its steps end as at a time
+    limit); a Ctrl-C ends the main search, which then stops the racer. The answer is the better
+    verified schedule of the two and the larger proven bound (docs/bounds.md, "The portfolio").
+    """
+    sortie = _side_sortie(run)
+    if sortie is None:
+        return search(run)
+    left = run.clock.left()
+    side_clock = Clock(None if math.isinf(left) else left)  # its own: a Ctrl-C goes to the main search
+    main_clock = run.clock.limited(None)
+    side_run = dataclasses.replace(run, formulation=sortie, clock=side_clock, progress=Progress(None, side_clock))
+    side_spec = dataclasses.replace(spec, fleet_bound=bound)
+    box: list[MilpOutcome] = []
+    done = threading.Event()
+
+    def work() -> None:
+        try:
+            out = _own_search(side_run, sortie, side_spec, MilpStats(formulation=sortie.name))
+            box.append(out)
+            if _proven(out):
+                main_clock.cancel()
+        except BaseException:  # the racer's failure never ends the solve: the main search answers alone
+            pass
+        finally:
+            done.set()
+
+    run.progress.say("the sortie model's branch-and-price races beside the search")
+    threading.Thread(target=work, name=SORTIE_THREAD, daemon=True).start()
+    try:
+        main = search(dataclasses.replace(run, clock=main_clock))
+    finally:
+        if run.clock.interrupted or run.clock.expired():
+            side_clock.cancel()
+    if not done.is_set() and not _proven(main) and not run.clock.expired():
+        done.wait(run.clock.left())  # the main search ended early without a proof: the racer may still give one
+    side_clock.cancel()
+    done.wait(SIDE_GRACE_S)
+    if not box:
+        return main
+    return _combine(run, main, box[0])
+
+
+def _combine(run: _Run, main: MilpOutcome, side: MilpOutcome) -> MilpOutcome:
+    """The main search's outcome with the sortie racer's: the better verified schedule, the larger bound."""
+    assert main.stats is not None and side.stats is not None
+    schedule, from_model = main.schedule, main.from_model
+    if (
+        side.schedule is not None
+        and side.from_model
+        and (schedule is None or side.schedule.fleet < schedule.fleet)
+        and verify(run.instance, side.schedule).ok
+    ):
+        schedule, from_model = side.schedule, True
+    bound, source = main.bound, main.bound_source
+    if side.bound is not None and (bound is None or side.bound > bound):
+        bound, source = side.bound, side.bound_source
+    what = side.stats.notes[-2:] if side.stats.notes else ()
+    first = "the sortie racer proved it first; " if _proven(side) and not _proven(main) else ""
+    note = f"{first}the sortie model raced beside: " + "; ".join(what)
+    stats = dataclasses.replace(
+        main.stats, descent=(*main.stats.descent, *side.stats.descent), notes=(*main.stats.notes, note)
+    )
+    term = main.termination
+    if run.clock.interrupted:
+        term = Termination.INTERRUPTED
+    elif schedule is not None and bound is not None and bound >= schedule.fleet:
+        term = Termination.OPTIMAL if from_model else Termination.BOUND_MET
+    message = main.message if _proven(main) or not _proven(side) else side.message or main.message
+    return MilpOutcome(schedule, from_model, bound, source, term, main.infeasible, message, stats)
 
 
 def _cap(spec: BuildSpec) -> float:

@@ -226,6 +226,7 @@ class Sortie:
         warm: Schedule | None,
         time_limit_s: float | None,
         progress: Progress,
+        clock: Clock | None = None,
     ) -> SortieOutcome:
         """Generate columns until pricing closes or time runs out, then solve the restricted master as a MIP.
 
@@ -243,8 +244,12 @@ class Sortie:
             Seconds for the whole call, or None.
         progress
             Progress lines.
+        clock
+            The run's clock, or None: HiGHS's runs derive theirs from it, so its interrupt (Ctrl-C)
+            or :meth:`~uavmilp.progress.Clock.cancel` ends the column generation and the search
+            with what they have (``time_limit_s`` still bounds the call).
         """
-        run = _Run(self, instance, fleet_bound, warm, time_limit_s, progress)
+        run = _Run(self, instance, fleet_bound, warm, time_limit_s, progress, clock)
         return run.go()
 
 
@@ -259,8 +264,10 @@ class _Run:
         warm: Schedule | None,
         time_limit_s: float | None,
         progress: Progress,
+        clock: Clock | None = None,
     ) -> None:
         self.form, self.inst, self.fleet_bound, self.warm, self.progress = form, instance, fleet_bound, warm, progress
+        self.clock = clock
         self.t0 = time.perf_counter()
         self.deadline = math.inf if time_limit_s is None else self.t0 + float(time_limit_s)
         self.cg_deadline = math.inf if time_limit_s is None else self.t0 + float(time_limit_s) * (1.0 - form.mip_share)
@@ -283,6 +290,8 @@ class _Run:
         self.searching: Search | None = None
 
     def left(self, deadline: float | None = None) -> float:
+        if self.clock is not None and (self.clock.cancelled or self.clock.interrupted):
+            return -1.0  # stopped from outside: every step ends as at its deadline
         return (self.deadline if deadline is None else deadline) - time.perf_counter()
 
     @property
@@ -333,6 +342,7 @@ class _Run:
             per_key=self.form.per_key,
             node_limit=self.form.node_limit,
             order=self.form.branch_order,
+            clock=self.clock,
         )
         self.search = self.searching.run()
         self.searching = None
@@ -342,6 +352,7 @@ class _Run:
     def generate(self) -> None:
         inst, form, progress = self.inst, self.form, self.progress
         self.master = master = Master(inst, form.threads, form.simplex_strategy)
+        master.clock = self.clock
         if self.warm_flights:
             master.add(self.warm_flights)
         else:
@@ -605,7 +616,7 @@ class _Run:
             left = max(1e-3, self.left())
             if self.branches and math.isfinite(left):
                 left *= self.form.branch_mip_share  # the rest for branch-and-price
-            clock = Clock(left)
+            clock = Clock(left) if self.clock is None else self.clock.limited(left)
             mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", h.getRunTime() + left)])
         self.mip_s += time.perf_counter() - t
         if mip.x is None:

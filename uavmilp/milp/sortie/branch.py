@@ -251,13 +251,16 @@ class Search:
         per_key: int = 1,
         node_limit: int | None = None,
         order: tuple[str, ...] = ORDER,
+        clock: Clock | None = None,
     ) -> None:
         self.order = order
+        self.clock = clock
         self.inst, self.progress, self.deadline = instance, progress, deadline
         self.incumbent = incumbent
         self.root_bound = root_bound
         self.columns_per_iteration, self.per_key, self.node_limit = columns_per_iteration, per_key, node_limit
         self.master = BranchMaster(instance, threads, simplex_strategy)
+        self.master.clock = clock
         self.master.add(flights_of(incumbent))
         self.master.add(pool)
         self.pricer = Pricer(instance)
@@ -274,6 +277,8 @@ class Search:
         return self.incumbent.fleet
 
     def left(self) -> float:
+        if self.clock is not None and (self.clock.cancelled or self.clock.interrupted):
+            return -1.0  # stopped from outside: the search ends as at its deadline
         return self.deadline - time.perf_counter()
 
     def bound(self) -> int:
@@ -456,7 +461,8 @@ class Search:
         try:
             # At most a quarter of the time left: the node stays open if the MIP has not settled it.
             left = max(1e-3, self.left() * _NODE_MIP_SHARE)
-            clock = Clock(left if math.isfinite(left) else None)
+            limit_s = left if math.isfinite(left) else None
+            clock = Clock(limit_s) if self.clock is None else self.clock.limited(limit_s)
             limit = h.getRunTime() + left if math.isfinite(left) else math.inf
             mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", limit)])
         finally:

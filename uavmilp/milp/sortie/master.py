@@ -28,6 +28,7 @@ class Master:
 
     def __init__(self, instance: SlottedInstance, threads: int | None = None, simplex_strategy: int = 4) -> None:
         self.inst = instance
+        self.clock: Clock | None = None  # the run's clock, if any: the LP solves derive theirs from it
         n = instance.subareas
         self.slots = cover_slots(instance)
         self.period = instance.horizon if instance.mode == "periodic" else None
@@ -103,7 +104,8 @@ class Master:
         limit = h.getRunTime() + max(1e-3, float(time_limit_s)) if math.isfinite(time_limit_s) else math.inf
         set_options(h, [("solver", "ipm" if central else "simplex"), ("run_crossover", "off" if central else "on")])
         set_options(h, [("time_limit", limit)])
-        clock = Clock(time_limit_s if math.isfinite(time_limit_s) else None)
+        limit_s = time_limit_s if math.isfinite(time_limit_s) else None
+        clock = Clock(limit_s) if self.clock is None else self.clock.limited(limit_s)
         finished = run(h, clock)  # in a thread of its own: a Ctrl-C stops it (uavmilp.milp.highs.run)
         if clock.interrupted:
             raise KeyboardInterrupt  # the column generation ends with what it has (uavmilp.milp.sortie)
