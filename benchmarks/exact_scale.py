@@ -1,7 +1,7 @@
 """Exact solving at research scale: uavmilp's MILP against a plain time-expanded model.
 
     python benchmarks/exact_scale.py [--time-limit 60] [--big-time-limit 600] [--plain-big-time-limit S]
-        [--jobs 2] [--only line] [--names line-6-T36,...] [--threads 1,2] [--no-plain] [--periodic]
+        [--jobs 2] [--only line] [--names line-6-T36,...] [--threads 1,2,2x] [--no-plain] [--periodic]
 
 Instances are `uavmilp generate` families with their default (integer) energies:
 line n = 4..8, grid 3x3 and 4x4, random n = 6..10 with seeds 1..3, each at
@@ -15,9 +15,11 @@ HiGHS on one thread:
 * ``uavmilp``: ``uavmilp.solve(inst, "milp", MilpParams(time_limit_s=...,
   threads=1))``, the default path (warm start, bounds, feasibility descent).
   ``--threads 1,2`` runs it once per core count, one after the other on the
-  same instance (columns ``t1``, ``t2``): with 2 the descent races two HiGHS
-  runs (seeds) on every question. Give such a run the whole machine
-  (``--jobs 1``).
+  same instance (columns ``t1``, ``t2``): with 2 the descent races HiGHS and
+  SCIP (two HiGHS seeds without pyscipopt) on every fixed-fleet question, and
+  the sortie model's branch-and-price beside the whole search; ``2x`` is two
+  cores without that racer (``MilpParams(sortie_racer=False)``). Give such a
+  run the whole machine (``--jobs 1``).
 * ``plain`` (unless ``--no-plain``; horizon mode only): the reference model written below, straight into highspy: every
   integer battery level 0..E at every subarea and slot boundary, the station
   states "ready" and "owing k charge slots", no reachability pruning, no warm
@@ -189,7 +191,7 @@ def _decode(inst: SlottedInstance, arcs: np.ndarray, x: np.ndarray) -> Schedule:
 
 
 def run_one(
-    inst: SlottedInstance, time_limit: float, plain_limit: float, threads: tuple[int, ...], plain: bool
+    inst: SlottedInstance, time_limit: float, plain_limit: float, threads: tuple[str, ...], plain: bool
 ) -> dict:
     row = {
         "instance": inst.name,
@@ -202,7 +204,9 @@ def run_one(
     for n in threads:
         tag = "" if len(threads) == 1 else f"_t{n}"
         t0 = time.perf_counter()
-        r = solve(inst, "milp", MilpParams(time_limit_s=time_limit, threads=n))
+        # "2x": two cores without the sortie racer (the portfolio of HiGHS and SCIP alone)
+        cores, racer = int(n.rstrip("x")), not n.endswith("x")
+        r = solve(inst, "milp", MilpParams(time_limit_s=time_limit, threads=cores, sortie_racer=racer))
         steps = getattr(r.stats, "descent", ())
         row |= {
             f"uavmilp{tag}": str(r.status),
@@ -230,13 +234,20 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=1, help="instances solved side by side")
     ap.add_argument("--only", default=None, help="only instances whose name starts with this")
     ap.add_argument("--names", default=None, help="only these instances (comma-separated names)")
-    ap.add_argument("--threads", default="1", help="core counts for uavmilp, comma-separated (default 1)")
+    ap.add_argument(
+        "--threads",
+        default="1",
+        help="core counts for uavmilp, comma-separated (default 1); N x (as 2x): N cores without the sortie racer",
+    )
     ap.add_argument("--no-plain", action="store_true", help="skip the plain reference model")
     ap.add_argument("--periodic", action="store_true", help="the families in periodic mode, P = 24 and 36")
     args = ap.parse_args()
     names = None if args.names is None else set(args.names.split(","))
     todo = instances(args.only, args.periodic, names)
-    threads = tuple(int(t) for t in args.threads.split(","))
+    threads = tuple(t.strip() for t in args.threads.split(","))
+    for t in threads:
+        if not t.rstrip("x").isdigit():
+            ap.error(f"--threads: {t!r} is not a core count (N, or Nx for N cores without the sortie racer)")
     plain = not (args.no_plain or args.periodic)
     plain_big = args.big_time_limit if args.plain_big_time_limit is None else args.plain_big_time_limit
     limits = [args.time_limit if i.subareas <= 9 else args.big_time_limit for i in todo]

@@ -56,14 +56,16 @@ class MilpParams:
         repeatable.
     scip
         Race SCIP (pyscipopt, the ``certify`` extra) in the portfolio: with
-        two cores or more, one of them runs SCIP on each fixed-fleet question
+        two cores or more in the descent's portfolio (after the sortie
+        racer's), one of them runs SCIP on each fixed-fleet question
         of the descent instead of a second HiGHS (docs/bounds.md). Where
         pyscipopt is not installed this changes nothing.
     sortie_racer
         Race the sortie model's branch-and-price beside the aggregated
-        model's search, in a thread of its own, when the run has two cores or
-        more and the search starts with a gap (horizon mode): the first proof
-        ends both (docs/bounds.md, "The portfolio").
+        model's search, on a core of its own (the descent's portfolio gets
+        one fewer), when the run has two cores or more and the search starts
+        with a gap (horizon mode): the first proof ends both (docs/bounds.md,
+        "The portfolio").
     formulation
         A name in ``uavmilp.milp.FORMULATIONS``: ``aggregated`` (the
         symmetry-free flow, default) or ``paper`` (the paper's x/y/z model).

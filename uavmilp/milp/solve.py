@@ -331,7 +331,13 @@ def _solve_built(run: _Run, model: BuiltModel, spec: BuildSpec, bound: int, stat
         why = "interrupted before the search" if clock.interrupted else "the time limit is spent before the search"
         term = Termination.INTERRUPTED if clock.interrupted else Termination.TIME_LIMIT
         return _keep_warm(warm, bound, source, term, why, stats)
-    return _raced(run, lambda r: _search(r, h, model, spec, bound, source, stats), spec, bound)
+
+    def search(r: _Run) -> MilpOutcome:
+        if r.params.threads != run.params.threads:  # the sortie racer took a core: one HiGHS thread fewer
+            set_options(h, [("threads", racers(r.params))])
+        return _search(r, h, model, spec, bound, source, stats)
+
+    return _raced(run, search, spec, bound)
 
 
 SORTIE_THREAD = "uavmilp-sortie"
@@ -368,6 +374,9 @@ def _raced(run: _Run, search: Callable[[_Run], MilpOutcome], spec: BuildSpec, bo
     left = run.clock.left()
     side_clock = Clock(None if math.isinf(left) else left)  # its own: a Ctrl-C goes to the main search
     main_clock = run.clock.limited(None)
+    # The racer takes a core of its own: sharing one with the portfolio cost the proofs that need the
+    # descent's full speed (benchmarks/exact_scale.py, docs/bounds.md).
+    main_params = dataclasses.replace(run.params, threads=max(1, racers(run.params) - 1))
     side_run = dataclasses.replace(run, formulation=sortie, clock=side_clock, progress=Progress(None, side_clock))
     side_spec = dataclasses.replace(spec, fleet_bound=bound)
     box: list[MilpOutcome] = []
@@ -387,22 +396,26 @@ def _raced(run: _Run, search: Callable[[_Run], MilpOutcome], spec: BuildSpec, bo
     run.progress.say("the sortie model's branch-and-price races beside the search")
     threading.Thread(target=work, name=SORTIE_THREAD, daemon=True).start()
     try:
-        main = search(dataclasses.replace(run, clock=main_clock))
-    finally:
-        if run.clock.interrupted or run.clock.expired():
-            side_clock.cancel()
-    if not done.is_set() and not _proven(main) and not run.clock.expired():
+        main = search(dataclasses.replace(run, clock=main_clock, params=main_params))
+    except BaseException:
+        side_clock.cancel()
+        raise
+    if not _proven(main) and not run.clock.expired():
         done.wait(run.clock.left())  # the main search ended early without a proof: the racer may still give one
     side_clock.cancel()
-    done.wait(SIDE_GRACE_S)
-    if not box:
-        return main
-    return _combine(run, main, box[0])
+    if not _proven(main):
+        done.wait(SIDE_GRACE_S)  # at the deadline too: its bound or schedule may still add to the answer
+    # A proven main answer does not wait: the racer ends at its next look at its clock.
+    return _combine(run, main, box[0] if box else None)
 
 
-def _combine(run: _Run, main: MilpOutcome, side: MilpOutcome) -> MilpOutcome:
+def _combine(run: _Run, main: MilpOutcome, side: MilpOutcome | None) -> MilpOutcome:
     """The main search's outcome with the sortie racer's: the better verified schedule, the larger bound."""
-    assert main.stats is not None and side.stats is not None
+    assert main.stats is not None
+    if side is None or side.stats is None:
+        note = "the sortie model raced beside and was stopped before it answered"
+        return dataclasses.replace(main, stats=dataclasses.replace(main.stats, notes=(*main.stats.notes, note)))
+
     schedule, from_model = main.schedule, main.from_model
     if (
         side.schedule is not None
