@@ -277,13 +277,15 @@ def console_main() -> None:
     """The ``uavmilp`` console script: :func:`main`, then exit.
 
     A HiGHS or SCIP run that had to be abandoned after Ctrl-C (uavmilp.milp.highs.run,
-    uavmilp.milp.certify) may still be winding down in its thread: the process then exits at once
+    uavmilp.milp.certify), or a sortie racer whose run answered first (uavmilp.milp.solve), may
+    still be winding down in its thread: the process then exits at once
     instead of waiting for it (the answer is already printed)."""
     code = main()
     from .milp.certify import running_scip_threads
     from .milp.highs import running_highs_threads
+    from .milp.solve import running_sortie_threads
 
-    if running_highs_threads() or running_scip_threads():
+    if running_highs_threads() or running_scip_threads() or running_sortie_threads():
         with contextlib.suppress(Exception):
             sys.stdout.flush()
             sys.stderr.flush()

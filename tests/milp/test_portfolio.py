@@ -102,10 +102,11 @@ def test_racers_are_the_cores_the_run_may_use(monkeypatch):
 def test_a_raced_descent_proves_the_same_optimum_and_logs_its_proof(monkeypatch, threads):
     """line-4-T36, forced: the LP bound meets the optimum 7, and the descent's one question
     (a schedule with at most 7 UAVs?) is answered by one racer of the portfolio (HiGHS seeds only:
-    SCIP's place in it is tested below)."""
+    SCIP's place in it is tested below, the sortie racer's in tests/milp/test_sortie_branch.py)."""
     monkeypatch.setattr(milp_solve, "available_cores", lambda: 2)
     inst = generate("line", n=4, horizon=36)
-    r = solve(inst, "milp", MilpParams(threads=threads, time_limit_s=60.0, force=True, scip=False))
+    params = MilpParams(threads=threads, time_limit_s=60.0, force=True, scip=False, sortie_racer=False)
+    r = solve(inst, "milp", params)
     assert r.status == "optimal" and r.uavs == 7 and r.bound == 7
     steps = r.stats.descent
     assert steps and all(isinstance(s, ProofStep) for s in steps)

@@ -344,11 +344,17 @@ SORTIE_THREAD = "uavmilp-sortie"
 SIDE_GRACE_S = 5.0  # after the main search ends, how long the sortie racer may take to stop
 
 
-def _side_sortie(run: _Run) -> OwnSearch | None:
-    """The sortie model, where it races beside this run's search (``MilpParams.sortie_racer``)."""
+def running_sortie_threads() -> int:
+    """Sortie racers still winding down after their run answered (the CLI exits without waiting)."""
+    return sum(1 for t in threading.enumerate() if t.name == SORTIE_THREAD and t.is_alive())
+
+
+def _side_sortie(run: _Run, bound: int) -> OwnSearch | None:
+    """The sortie model, where it races beside this run's search (``MilpParams.sortie_racer``): a
+    gap to close (a forced search at the bound only wants the model's own schedule)."""
     if not run.params.sortie_racer or run.formulation.name != "aggregated" or run.instance.mode != "horizon":
         return None
-    if run.warm is None or not run.trusted or racers(run.params) < 2:
+    if run.warm is None or bound >= run.warm.schedule.fleet or not run.trusted or racers(run.params) < 2:
         return None
     sortie = FORMULATIONS.get("sortie")
     if not isinstance(sortie, OwnSearch) or sortie.unsupported(run.instance, run.params) is not None:
@@ -368,7 +374,7 @@ def _raced(run: _Run, search: Callable[[_Run], MilpOutcome], spec: BuildSpec, bo
     limit); a Ctrl-C ends the main search, which then stops the racer. The answer is the better
     verified schedule of the two and the larger proven bound (docs/bounds.md, "The portfolio").
     """
-    sortie = _side_sortie(run)
+    sortie = _side_sortie(run, bound)
     if sortie is None:
         return search(run)
     left = run.clock.left()
