@@ -44,15 +44,6 @@ DEFAULT = ",".join(
 AGGREGATED_FIRST = ("depart", "arrive", "move")
 
 
-def best_heuristic(inst: SlottedInstance):
-    best = None
-    for method in ("spares", "cle"):
-        r = solve(inst, method)
-        if r.schedule is not None and r.verified and (best is None or r.schedule.fleet < best.fleet):
-            best = r.schedule
-    return best
-
-
 def sortie_run(inst: SlottedInstance, warm, branch: bool, time_limit_s: float, order=None) -> dict:
     t0 = time.perf_counter()
     kw = {} if order is None else {"branch_order": order}
@@ -98,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from exact_scale import instances
+    from sortie import best_heuristic  # benchmarks/sortie.py: the best verified of spares and cle
 
     names = set(args.names.split(","))
     rows, skipped = [], []
