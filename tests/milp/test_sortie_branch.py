@@ -127,6 +127,29 @@ def test_branch_rows_count_the_sorties_using_their_actions():
     assert master.rows in set(rows.tolist()) and coef[list(rows).index(master.rows)] == 1.0
 
 
+def test_a_node_change_solves_by_the_dual_simplex_and_new_columns_by_the_primal():
+    inst = uniform_instance(2, 8, 5, 1, 1, 1)
+    flights = all_sorties(inst)
+    master = BranchMaster(inst, 1, 4)
+    master.add(flights[:5])
+
+    def strategy() -> int:
+        return int(master.h.getOptionValue("simplex_strategy")[1])
+
+    assert strategy() == 4
+    row = BranchRow("depart", frozenset((flights[0].depart, 0, j) for j in (1, 2)), "<=", 0)
+    master.set_rows((row,), 1.0)
+    assert strategy() == 1  # bounds changed: the basis is dual feasible
+    master.add(flights[5:9])
+    assert strategy() == 4  # columns added: the basis is primal feasible
+    master.set_rows((row,), 1.0)
+    master.set_art_cost(10.0)
+    assert strategy() == 4  # costs changed: primal feasible again
+    master.add(flights[:5])
+    master.set_rows((), 10.0)
+    assert strategy() == 1
+
+
 def test_the_search_proves_the_optimum_the_root_bound_misses():
     inst = _gap()
     agg = solve(inst, "milp")

@@ -34,7 +34,7 @@ from ...instance import SlottedInstance
 from ...progress import Clock, Progress
 from ...schedule import COVER, Schedule
 from ...verify import verify
-from ..highs import ceil_bound, solve_mip
+from ..highs import ceil_bound, set_options, solve_mip
 from .decode import decode
 from .flight import Flight, flights_of
 from .master import Master
@@ -44,6 +44,7 @@ Arc = tuple[int, int, int]  # (slot, src, dst); src == dst a cover, 0 the statio
 
 _INT_TOL = 1e-6  # a flow within this of an integer is integral
 _ART_IN_USE = 1e-9
+_DUAL_SIMPLEX = 1  # HiGHS's simplex_strategy for the dual simplex
 # The branching families, first to last. Single moves alone (which include the departures and the
 # flights home per subarea) took 31 nodes on random-6-s1-T36 where departures, arrivals, then moves
 # took 177 (docs/formulation.md); ("depart", "arrive", "move") is the aggregated-first order.
@@ -116,6 +117,7 @@ class BranchMaster(Master):
 
     def __init__(self, instance: SlottedInstance, threads: int | None, simplex_strategy: int) -> None:
         super().__init__(instance, threads, simplex_strategy)
+        self.simplex_strategy = simplex_strategy
         self.quantities: list[frozenset[Arc]] = []
         self.index: dict[frozenset[Arc], int] = {}
         self.branch: tuple[BranchRow, ...] = ()
@@ -138,6 +140,9 @@ class BranchMaster(Master):
     def add(self, flights: list[Flight] | tuple[Flight, ...]) -> int:
         before = self.columns
         k = super().add(flights)
+        if k:
+            # New columns leave the basis primal feasible: the primal simplex goes on from it.
+            set_options(self.h, [("simplex_strategy", self.simplex_strategy)])
         self.flight_cols.extend(range(before, before + k))
         self.flight_arcs.extend(frozenset(arcs_of(f)) for f in self.flights[len(self.flights) - k :])
         return k
@@ -172,13 +177,19 @@ class BranchMaster(Master):
         if k:
             idx = np.arange(self.rows, self.rows + k, dtype=np.int32)
             self.h.changeRowsBounds(k, idx, lower, upper)
+            # New row bounds leave the basis dual feasible, not primal: the dual simplex goes on from
+            # it (about half the time per node LP of the primal's phase 1, benchmarks/sortie_bnp.py).
+            set_options(self.h, [("simplex_strategy", _DUAL_SIMPLEX)])
         self.set_art_cost(art_cost)
 
     def set_art_cost(self, cost: float) -> None:
+        if cost == self.art_cost:
+            return
         self.art_cost = cost
         if self.art_cols:
             idx = np.array(self.art_cols, dtype=np.int32)
             self.h.changeColsCost(len(idx), idx, np.full(len(idx), cost))
+            set_options(self.h, [("simplex_strategy", self.simplex_strategy)])  # new costs: primal feasible
 
     def branch_duals(self) -> np.ndarray:
         y = np.asarray(self.h.getSolution().row_dual, dtype=float)
