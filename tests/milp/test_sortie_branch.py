@@ -223,10 +223,56 @@ def test_a_node_the_scheme_cannot_split_stays_open_unless_its_mip_meets_its_boun
     """With no flow to branch on (as when every flow is integral but the sorties are not), the node's
     restricted master MIP finds no 5-UAV schedule: the node stays open and optimality is not claimed."""
     search = _search(_gap())
-    monkeypatch.setattr(Search, "choose", lambda self, support: None)
+    monkeypatch.setattr(Search, "choose", lambda self, support, rows=(): None)
     got = search.run()
     assert (got.closed, got.open_nodes, got.bound, got.nodes) == (False, 1, 5, 1)
     assert "stay open" in got.message and got.schedule.fleet == 6
+
+
+def test_strong_branching_takes_the_flow_whose_weaker_child_lp_is_highest_and_restores_the_node():
+    inst = _gap()
+    search = _search(inst, strong=4)
+    _, x, _ = search.node_lp(())
+    master = search.master
+    support = [(f, float(v)) for f, v in zip(master.flights, x[master.flight_cols]) if v > 1e-9]
+    chosen = search.choose(support, ())
+    assert chosen is not None and master.branch == ()  # the node's own rows are back
+    # The candidates, as choose ranks them, and each child's restricted master LP by hand.
+    search.strong = 1
+    first = search.choose(support, ())
+    flow: dict = {}
+    for f, v in support:
+        for a in arcs_of(f):
+            flow[a] = flow.get(a, 0.0) + v
+    moves = [(frozenset([a]), v) for a, v in sorted(flow.items()) if a[1] != a[2]]
+    cands = Search.most_fractional(moves, 4)
+    assert len(cands) == 4 and first is not None and first[0].arcs == cands[0][0]
+    keys = {}
+    for q, v in cands:
+        vals = []
+        for child in (BranchRow("move", q, "<=", math.floor(v)), BranchRow("move", q, ">=", math.ceil(v))):
+            master.set_rows((child,), master.art_cost)
+            vals.append(_lp(master))
+        keys[q] = (min(vals), max(vals))
+    assert keys[chosen[0].arcs][0] == pytest.approx(max(k[0] for k in keys.values()), abs=1e-9)
+    assert chosen[0].arcs != first[0].arcs  # here the most fractional flow is not the strongest
+    assert chosen[0].sense == "<=" and chosen[1].sense == ">=" and chosen[1].rhs == chosen[0].rhs + 1
+
+
+def test_strong_branching_needs_one_candidate_at_least():
+    from uavmilp.errors import InputError
+
+    with pytest.raises(InputError, match="strong_branching"):
+        Sortie(strong_branching=0)
+
+
+@pytest.mark.parametrize("strong", [1, 3])
+def test_the_search_proves_the_optimum_with_and_without_strong_branching(strong):
+    inst = _gap()
+    out = Sortie(strong_branching=strong).solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=30, progress=silent()
+    )
+    assert out.tree_closed and out.bound == 6 and out.nodes >= 1
 
 
 def test_an_unknown_branching_family_is_an_input_error():

@@ -46,11 +46,12 @@ import numpy as np
 from ...bounds import sortie_cover_cap
 from ...errors import InputError
 from ...instance import SlottedInstance
+from ...limits import check_int
 from ...progress import Clock, Progress
 from ...schedule import Schedule
 from ...verify import verify
 from ..highs import ceil_bound, set_start, solve_mip
-from .branch import FAMILIES, ORDER, Search, SearchOutcome
+from .branch import FAMILIES, ORDER, STRONG, Search, SearchOutcome
 from .decode import decode, decode_periodic
 from .flight import Flight, busy_slots, cover_slots, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost
@@ -158,6 +159,9 @@ class Sortie:
         Branch-and-price (:mod:`.branch`) after the root when its bound is below the best
         verified fleet; at most ``node_limit`` nodes (None: no limit); the branching families
         in order (``"depart"``, ``"arrive"``, ``"move"``; default: single moves only).
+    strong_branching
+        The most fractional flows tried per node; the one whose weaker child's restricted master
+        LP is highest is branched on (1: the most fractional flow, no trial LPs).
     branch_mip_share
         With ``branch``, the root's restricted master MIP gets at most this share of the time
         left (the search needs the rest).
@@ -187,6 +191,7 @@ class Sortie:
         node_limit: int | None = None,
         branch_mip_share: float = 0.5,
         branch_order: tuple[str, ...] = ORDER,
+        strong_branching: int = STRONG,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -211,6 +216,8 @@ class Sortie:
         if not branch_order:
             raise InputError("branch_order", branch_order, "must name at least one family")
         self.branch_order = tuple(branch_order)
+        check_int("strong_branching", strong_branching, minimum=1)
+        self.strong_branching = strong_branching
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -343,6 +350,7 @@ class _Run:
             node_limit=self.form.node_limit,
             order=self.form.branch_order,
             clock=self.clock,
+            strong=self.form.strong_branching,
         )
         self.search = self.searching.run()
         self.searching = None

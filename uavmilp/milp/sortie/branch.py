@@ -50,6 +50,9 @@ _DUAL_SIMPLEX = 1  # HiGHS's simplex_strategy for the dual simplex
 # took 177 (docs/formulation.md); ("depart", "arrive", "move") is the aggregated-first order.
 ORDER = ("move",)
 FAMILIES = ("depart", "arrive", "move")
+# Strong branching: the flows tried per node (their children's restricted master LPs, no pricing).
+# Three closed line-6-T36 in 31 nodes where the most fractional flow alone took 6583 (docs/formulation.md).
+STRONG = 3
 _NODE_MIP_SHARE = 0.25  # of the time left, for the restricted master MIP of a node with integral flows
 
 
@@ -263,8 +266,9 @@ class Search:
         node_limit: int | None = None,
         order: tuple[str, ...] = ORDER,
         clock: Clock | None = None,
+        strong: int = STRONG,
     ) -> None:
-        self.order = order
+        self.order, self.strong = order, strong
         self.clock = clock
         self.inst, self.progress, self.deadline = instance, progress, deadline
         self.incumbent = incumbent
@@ -416,7 +420,7 @@ class Search:
             self.offer(decode(self.inst, chosen))
             if self.upper <= bound:
                 return  # integral: the node's optimum is found
-        row = self.choose(support)
+        row = self.choose(support, node.rows)
         if row is None:
             self.node_mip(node)
             return
@@ -425,8 +429,12 @@ class Search:
         self.push((*node.rows, lo), bound, depth)
         self.push((*node.rows, hi), bound, depth)
 
-    def choose(self, support: list[tuple[Flight, float]]) -> tuple[BranchRow, BranchRow] | None:
-        """The most fractional flow of the first family (in ``self.order``) with one."""
+    def choose(
+        self, support: list[tuple[Flight, float]], rows: tuple[BranchRow, ...] = ()
+    ) -> tuple[BranchRow, BranchRow] | None:
+        """The flow to branch on: of the first family (in ``self.order``) with a fractional one,
+        among its ``self.strong`` most fractional flows the one whose weaker child's restricted
+        master LP is highest (strong branching; ``rows``: the node's)."""
         flow: dict[Arc, float] = {}
         for f, v in support:
             for a in arcs_of(f):
@@ -445,19 +453,44 @@ class Search:
             "move": [(frozenset([a]), v) for a, v in sorted(flow.items()) if a[1] != a[2]],
         }
         for what in self.order:
-            best = self.most_fractional(families[what])
-            if best is not None:
-                s, v = best
-                return BranchRow(what, s, "<=", math.floor(v)), BranchRow(what, s, ">=", math.ceil(v))
+            cands = self.most_fractional(families[what], max(1, self.strong))
+            if cands:
+                pairs = [
+                    (BranchRow(what, q, "<=", math.floor(v)), BranchRow(what, q, ">=", math.ceil(v))) for q, v in cands
+                ]
+                return pairs[0] if len(pairs) == 1 else self.strongest(pairs, rows)
         return None
 
     @staticmethod
-    def most_fractional(items: list[tuple[frozenset[Arc], float]]) -> tuple[frozenset[Arc], float] | None:
-        best, best_gap = None, _INT_TOL
-        for s, v in items:
-            gap = min(v - math.floor(v), math.ceil(v) - v)
-            if gap > best_gap + 1e-12:
-                best, best_gap = (s, v), gap
+    def most_fractional(items: list[tuple[frozenset[Arc], float]], k: int = 1) -> list[tuple[frozenset[Arc], float]]:
+        """The ``k`` flows farthest from an integer, most fractional first (ties: first listed)."""
+        gaps = [(min(v - math.floor(v), math.ceil(v) - v), i) for i, (_, v) in enumerate(items)]
+        best = sorted(((-g, i) for g, i in gaps if g > _INT_TOL), key=lambda z: z[0])[:k]
+        return [items[i] for _, i in best]
+
+    def strongest(
+        self, pairs: list[tuple[BranchRow, BranchRow]], rows: tuple[BranchRow, ...]
+    ) -> tuple[BranchRow, BranchRow]:
+        """The pair whose children's restricted master LPs (over the columns so far, no pricing)
+        are highest, the weaker child first, then the stronger. These values only rank the
+        pairs: with fewer columns than the node's LP they bound nothing."""
+        master = self.master
+        best, best_key = pairs[0], (-math.inf, -math.inf)
+        try:
+            for pair in pairs:
+                values = []
+                for child in pair:
+                    master.set_rows((*rows, child), master.art_cost)
+                    left = self.left()
+                    lp = master.solve_lp(left) if left > 0 else None
+                    if lp is None:
+                        return best  # out of time: the best so far (the most fractional at first)
+                    values.append(lp[0])
+                key = (min(values), max(values))
+                if key > best_key:
+                    best, best_key = pair, key
+        finally:
+            master.set_rows(rows, master.art_cost)
         return best
 
     def node_mip(self, node: _Node) -> None:
