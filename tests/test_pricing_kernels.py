@@ -77,3 +77,19 @@ def test_the_compiled_kernel_keeps_the_deadline(fast_pricer):
     pi, w = duals(inst, np.random.default_rng(1))
     with pytest.raises(OutOfTimeInPricing):
         fast_pricer(inst).run(pi, w, 5, time.perf_counter() - 1.0)
+
+
+def test_the_package_imports_numba_nowhere():
+    """docs/choices.md, "The sortie pricing stays numpy": numba is a benchmark's, not a dependency."""
+    import ast
+
+    import uavmilp
+
+    pkg = Path(uavmilp.__file__).parent
+    for path in pkg.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                names = [node.module]
+            assert not [n for n in names if n.split(".")[0] == "numba"], f"{path.relative_to(pkg)} imports numba"
+    assert "numba" not in (ROOT / "pyproject.toml").read_text()
