@@ -51,8 +51,9 @@ _DUAL_SIMPLEX = 1  # HiGHS's simplex_strategy for the dual simplex
 ORDER = ("move",)
 FAMILIES = ("depart", "arrive", "move")
 # Strong branching: the flows tried per node (their children's restricted master LPs, no pricing).
-# Three closed line-6-T36 in 31 nodes where the most fractional flow alone took 6583 (docs/formulation.md).
-STRONG = 3
+# Five proved 10 of the 12 hardest exact-scale rows within 60 s, three 9, the most fractional flow
+# alone 7 (docs/formulation.md, "Strong branching").
+STRONG = 5
 _NODE_MIP_SHARE = 0.25  # of the time left, for the restricted master MIP of a node with integral flows
 
 
