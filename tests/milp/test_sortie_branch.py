@@ -233,17 +233,166 @@ def test_an_interrupt_before_the_first_node_keeps_the_root_bound():
     assert got.interrupted and not got.closed and got.open_nodes == 1 and got.bound == 5
 
 
-def test_periodic_mode_keeps_the_root_and_does_not_branch():
-    """grid-2x2-P8: the periodic root bound is 7 and its restricted master 8 UAVs (the aggregated
-    model proves 7). The search's rows are arcs of the horizon's time axis, so periodic mode
-    reports the root's interval, with no nodes, instead of branching."""
+def periodic_sorties(inst: SlottedInstance) -> list[Flight]:
+    """Every sortie the periodic pricing ranges over, by depth-first search: departures in 0..P-1,
+    covers in any slot, home by the pricer's last unrolled slot (the brute force for periodic mode)."""
+    n, last = inst.subareas, Pricer(inst).last
+    eps = tolerance(inst.battery)
+    out: list[Flight] = []
 
-    inst = generate("grid", rows=2, cols=2, horizon=8, mode="periodic")
+    def go(d: int, t: int, loc: int, b: float, acts: list) -> None:
+        if b - float(inst.move[loc, 0]) >= -eps:
+            out.append(Flight(d, t, (*acts, (MOVE, loc, 0))))
+        if t >= last:
+            return
+        for j in range(1, n + 1):
+            nb = b - float(inst.cover[j] if j == loc else inst.move[loc, j])
+            if nb >= -eps:
+                go(d, t + 1, j, nb, [*acts, (COVER, j, 0) if j == loc else (MOVE, loc, j)])
+
+    for d in range(inst.horizon):
+        for j in range(1, n + 1):
+            go(d, d + 1, j, float(inst.battery) - float(inst.move[0, j]), [(MOVE, 0, j)])
+    return out
+
+
+def _periodic_gap() -> SlottedInstance:
+    """Periodic, P = 8: the sortie root bound is 5, the optimum 6 (the aggregated model proves it)."""
+    return generate("random", n=3, seed=2, horizon=8, mode="periodic")
+
+
+def test_periodic_pricing_with_arc_costs_on_the_cycle_is_exact_against_enumeration():
+    """Arc costs on the cycle's (slot mod P, src, dst), charged at every pass: the pricing's least
+    reduced cost is the least over every sortie it ranges over, wrapping ones included."""
+    inst = uniform_instance(2, 3, 4, 1, 1, 1, mode="periodic")
+    flights = periodic_sorties(inst)
+    assert max(f.arrive - f.depart for f in flights) >= inst.horizon  # sorties that pass a slot twice
+    rng = np.random.default_rng(3)
+    pricer = Pricer(inst)
+    n, p = inst.subareas, inst.horizon
+    for _ in range(5):
+        pi = rng.uniform(-0.3, 0.8, (n + 1, p))
+        w = rng.uniform(0, 0.3, p)
+        arc = rng.uniform(-0.4, 0.4, (p, n + 1, n + 1))
+        brute = min(reduced_cost_at(inst, f, pi, w, arc) for f in flights)
+        pr = pricer.run(pi, w, 50, arc_cost=arc, per_key=3)
+        assert pr.min_rc == pytest.approx(brute, abs=1e-9)
+        for f, rc in zip(pr.flights, pr.rcs, strict=True):
+            assert reduced_cost_at(inst, f, pi, w, arc) == pytest.approx(rc, abs=1e-9)
+
+
+def test_periodic_branch_rows_count_every_pass_of_a_wrapping_sortie():
+    """A sortie longer than P takes the move 1 -> 2 in slot 1 mod 3 twice: coefficient 2 in that
+    row, whether the row exists before the column or is added after it."""
+    inst = uniform_instance(2, 3, 10, 1, 1, 1, mode="periodic")
+    acts = ((MOVE, 0, 1), (MOVE, 1, 2), (MOVE, 2, 1), (COVER, 1, 0), (MOVE, 1, 2), (MOVE, 2, 0))
+    f = Flight(0, 5, acts)
+    assert arcs_of(f, 3) == ((0, 0, 1), (1, 1, 2), (2, 2, 1), (0, 1, 1), (1, 1, 2), (2, 2, 0))
+    row = BranchRow("move", frozenset([(1, 1, 2)]), "<=", 0)
+    for first in ("row", "column"):
+        master = BranchMaster(inst, 1, 4)
+        if first == "row":
+            master.set_rows((row,), 1.0)
+            master.add([f])
+            rows, coef = master.column_of(f)
+            assert dict(zip(rows.tolist(), coef.tolist()))[master.rows] == 2.0
+        else:
+            master.add([f])
+            master.set_rows((row,), 1.0)
+        lp = master.h.getLp()
+        col = master.flight_cols[0]
+        start, stop = lp.a_matrix_.start_[col], lp.a_matrix_.start_[col + 1]
+        entries = dict(zip(lp.a_matrix_.index_[start:stop], lp.a_matrix_.value_[start:stop]))
+        assert entries[master.rows] == 2.0
+    y = np.array([-0.5])
+    cost = master.arc_cost(y)
+    assert cost is not None and cost.shape == (3, 3, 3) and cost[1, 1, 2] == 0.5
+
+
+@pytest.mark.parametrize("order", [("depart",), ("move",)])
+def test_a_periodic_node_lp_by_column_generation_equals_the_lp_over_every_sortie(order):
+    inst = generate("random", n=2, seed=1, horizon=6, mode="periodic")
+    flights = periodic_sorties(inst)
+    search = _search(inst, order=order)
+    value, x, in_use = search.node_lp(())
+    support = [(f, float(v)) for f, v in zip(search.master.flights, x[search.master.flight_cols]) if v > 1e-9]
+    pair = search.choose(support)
+    assert pair is not None and not in_use
+    full = BranchMaster(inst, 1, 4)
+    full.add(flights)
+    full.set_rows((), 1.0)
+    assert _lp(full) == pytest.approx(value, abs=1e-7)
+    moved = 0
+    for row in pair:
+        node_value, _, node_in_use = search.node_lp((row,))
+        full.set_rows((row,), 1e4)
+        brute = _lp(full)
+        assert not node_in_use and not full.art_in_use()
+        assert node_value == pytest.approx(brute, abs=1e-7)
+        moved += node_value > value + 1e-7
+    assert moved >= 1
+
+
+def test_the_periodic_search_proves_the_optimum_the_root_bound_misses():
+    """random-3-s2-P8: the root bound is 5, the optimum 6; the search closes its tree at 6, and the
+    aggregated model (which proves by MIP) agrees."""
+    inst = _periodic_gap()
+    root = Sortie(branch=False, threads=1).solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=20, progress=silent()
+    )
+    assert root.bound == 5 and root.nodes == 0
     r = solve(inst, "milp", MilpParams(formulation="sortie", force=True, threads=1, time_limit_s=20))
-    assert r.status.value == "feasible" and (r.uavs, r.bound) == (8, 7)
-    assert r.stats is not None and r.stats.search == "column generation" and not r.stats.nodes
+    assert (r.status.value, r.uavs, r.bound) == ("optimal", 6, 6) and r.verified
+    assert r.stats is not None and r.stats.nodes and r.stats.lp_bound == 5
+    step = r.stats.descent[-1]
+    assert (step.fleet, step.outcome, step.engine) == (5, "infeasible", "branch-and-price")
+    assert r.schedule is not None and r.schedule.mode == "periodic" and verify(inst, r.schedule).ok
     exact = solve(inst, "milp", MilpParams(threads=1, time_limit_s=20))
-    assert exact.status.value == "optimal" and exact.uavs == 7
+    assert exact.status.value == "optimal" and exact.uavs == 6
+
+
+def test_a_periodic_node_solution_is_decoded_verified_and_becomes_the_incumbent():
+    """random-2-s1-P6: the root's restricted master MIP has 5 UAVs, the bound is 4; a node's integer
+    solution, decoded into a cyclic schedule with 4 UAVs, passes the verifier and closes the tree."""
+    inst = generate("random", n=2, seed=1, horizon=6, mode="periodic")
+    warm = _warm(inst)
+    assert warm is not None and warm.fleet == 5
+    out = Sortie(threads=1).solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=warm, time_limit_s=20, progress=silent()
+    )
+    assert out.root_bound == 4 and out.tree_closed and out.bound == 4 and out.nodes >= 1
+    assert out.schedule is not None and out.schedule.fleet == 4 and out.schedule.mode == "periodic"
+    assert verify(inst, out.schedule).ok
+
+
+def test_a_periodic_search_out_of_time_gives_feasible_and_the_root_bound(monkeypatch):
+    """The search's first node runs out of time: feasible at the incumbent, the root's bound 5 (the
+    optimum is 6)."""
+    import uavmilp.milp.sortie.branch as branch
+
+    monkeypatch.setattr(branch.Search, "left", lambda self: -1.0)
+    r = solve(_periodic_gap(), "milp", MilpParams(formulation="sortie", force=True, threads=1, time_limit_s=20))
+    assert r.status.value == "feasible" and r.uavs == 6 and r.bound == 5 and r.verified
+
+
+def test_a_periodic_time_limit_leaves_the_tree_open_with_a_valid_bound():
+    """line-4-P8 (optimum 8, proven by the aggregated model in the slow test below): one second is
+    not enough to close the tree; the answer is feasible, its bound the root's 7, and nodes ran."""
+    inst = generate("line", n=4, horizon=8, mode="periodic")
+    out = Sortie(threads=1).solve(
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=1.0, progress=silent()
+    )
+    assert out.nodes >= 1 and out.open_nodes >= 1 and not out.tree_closed
+    assert out.bound == 7 and out.schedule is not None and out.schedule.fleet == 8
+    assert verify(inst, out.schedule).ok
+
+
+@pytest.mark.slow
+def test_line_4_p8_is_proven_at_8_by_both_models():
+    inst = generate("line", n=4, horizon=8, mode="periodic")
+    for form in ("aggregated", "sortie"):
+        r = solve(inst, "milp", MilpParams(formulation=form, force=True, threads=1, time_limit_s=120))
+        assert (r.status.value, r.uavs, r.bound) == ("optimal", 8, 8)
 
 
 def test_the_sortie_racer_runs_beside_a_two_core_search_and_the_answer_is_proven():

@@ -296,8 +296,8 @@ class _Run:
 
     @property
     def branches(self) -> bool:
-        """Branch-and-price after the root: its branching rows are arcs of the horizon's time axis."""
-        return self.form.branch and self.inst.mode == "horizon"
+        """Branch-and-price after the root (horizon mode: arcs of the time axis; periodic: of the cycle)."""
+        return self.form.branch
 
     def go(self) -> SortieOutcome:
         try:

@@ -37,7 +37,7 @@ from ...verify import verify
 from ..highs import ceil_bound, solve_mip
 from .decode import decode
 from .flight import Flight, flights_of
-from .master import Master
+from .master import Master, reduced_cost
 from .pricing import RC_TOL, OutOfTimeInPricing, Pricer
 
 Arc = tuple[int, int, int]  # (slot, src, dst); src == dst a cover, 0 the station
@@ -52,12 +52,24 @@ FAMILIES = ("depart", "arrive", "move")
 _NODE_MIP_SHARE = 0.25  # of the time left, for the restricted master MIP of a node with integral flows
 
 
-def arcs_of(flight: Flight) -> tuple[Arc, ...]:
-    """The (slot, src, dst) actions of a sortie (a cover of j is (t, j, j))."""
+def arcs_of(flight: Flight, period: int | None = None) -> tuple[Arc, ...]:
+    """The (slot, src, dst) actions of a sortie (a cover of j is (t, j, j)), in order.
+
+    ``period`` (periodic mode): slots taken mod P, so an action of the cycle may occur more than
+    once in a sortie longer than P (the tuple is a multiset)."""
     return tuple(
-        (flight.depart + k, a, a) if kind == COVER else (flight.depart + k, a, b)
+        (_slot(flight.depart + k, period), a, a if kind == COVER else b)
         for k, (kind, a, b) in enumerate(flight.actions)
     )
+
+
+def _slot(t: int, period: int | None) -> int:
+    return t if period is None else t % period
+
+
+def period_of(instance: SlottedInstance) -> int | None:
+    """P in periodic mode (the branching rows' slots are the cycle's), None in horizon mode."""
+    return instance.horizon if instance.mode == "periodic" else None
 
 
 @dataclass(frozen=True)
@@ -120,7 +132,8 @@ class BranchMaster(Master):
         self.index: dict[frozenset[Arc], int] = {}
         self.branch: tuple[BranchRow, ...] = ()
         self.flight_cols: list[int] = []
-        self.flight_arcs: list[frozenset[Arc]] = []  # per flight, its actions (for the branching rows)
+        self.period = period_of(instance)
+        self.flight_arcs: list[tuple[Arc, ...]] = []  # per flight, its actions (a multiset in periodic mode)
         self.art_cols: list[int] = []  # two per quantity
         self.art_cost = 1.0
 
@@ -128,26 +141,34 @@ class BranchMaster(Master):
         rows, coef = super().column_of(f)
         if not self.quantities:
             return rows, coef
-        arcs = frozenset(arcs_of(f))
-        extra = [self.rows + k for k, q in enumerate(self.quantities) if not arcs.isdisjoint(q)]
-        # A sortie uses at most one arc of each branching set: coefficient 1 (docs/formulation.md).
+        arcs = arcs_of(f, self.period)
+        extra, times = [], []
+        for k, q in enumerate(self.quantities):
+            m = _uses(arcs, q)
+            if m:
+                extra.append(self.rows + k)
+                times.append(float(m))
+        # Horizon mode: a sortie uses at most one arc of each branching set (coefficient 1); periodic
+        # mode: as often as it passes the set's slots mod P (docs/formulation.md).
         return np.concatenate([rows, np.array(extra, dtype=np.int32)]).astype(np.int32), np.concatenate(
-            [coef, np.ones(len(extra))]
+            [coef, np.array(times, dtype=float)]
         )
 
     def add(self, flights: list[Flight] | tuple[Flight, ...]) -> int:
         before = self.columns
         k = super().add(flights)
         self.flight_cols.extend(range(before, before + k))
-        self.flight_arcs.extend(frozenset(arcs_of(f)) for f in self.flights[len(self.flights) - k :])
+        self.flight_arcs.extend(arcs_of(f, self.period) for f in self.flights[len(self.flights) - k :])
         return k
 
     def _new_quantity(self, q: frozenset[Arc]) -> None:
         """A free row for the flow through ``q`` (every column's coefficient) and its artificials."""
         h = self.h
         row = self.rows + len(self.quantities)
-        cols = [self.flight_cols[i] for i, a in enumerate(self.flight_arcs) if not a.isdisjoint(q)]
-        h.addRow(-math.inf, math.inf, len(cols), np.array(cols, dtype=np.int32), np.ones(len(cols)))
+        uses = [(self.flight_cols[i], _uses(a, q)) for i, a in enumerate(self.flight_arcs)]
+        cols = [c for c, m in uses if m]
+        vals = [float(m) for _, m in uses if m]
+        h.addRow(-math.inf, math.inf, len(cols), np.array(cols, dtype=np.int32), np.array(vals, dtype=float))
         for sign in (1.0, -1.0):
             h.addCol(self.art_cost, 0.0, math.inf, 1, np.array([row], np.int32), np.array([sign]))
             self.art_cols.append(self.columns)
@@ -186,11 +207,13 @@ class BranchMaster(Master):
 
     def arc_cost(self, y: np.ndarray) -> np.ndarray | None:
         """The pricing's extra cost per action: HiGHS's reduced cost c - A^T y takes -y_r for
-        every sortie using an action of row r (a free row has y_r = 0)."""
+        every sortie using an action of row r, once per use (a free row has y_r = 0). Periodic mode:
+        (P, N+1, N+1), the cycle's slots (the pricer looks an unrolled slot s up at s mod P)."""
         if not self.quantities:
             return None
-        n, horizon = self.inst.subareas, self.inst.horizon
-        cost = np.zeros((horizon + 1, n + 1, n + 1))
+        n = self.inst.subareas
+        slots = self.inst.horizon if self.period is not None else self.inst.horizon + 1
+        cost = np.zeros((slots, n + 1, n + 1))
         for q, yr in zip(self.quantities, y):
             if yr != 0.0:
                 for t, a, b in q:
@@ -211,13 +234,19 @@ class BranchMaster(Master):
             self.h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), upper)
 
 
+def _uses(arcs: tuple[Arc, ...], q: frozenset[Arc]) -> int:
+    """How many of a sortie's actions lie in the branching set ``q`` (its coefficient in q's row)."""
+    return sum(1 for a in arcs if a in q)
+
+
 def reduced_cost_at(
     inst: SlottedInstance, f: Flight, pi: np.ndarray, w: np.ndarray, arc_cost: np.ndarray | None
 ) -> float:
-    busy = float(np.sum(w[f.depart : f.busy_until(inst) + 1]))
-    rc = busy - float(sum(pi[j, t] for j, t in f.covers))
+    """A sortie's reduced cost under branching-row duals (``arc_cost`` of :meth:`BranchMaster.arc_cost`;
+    periodic mode: every slot mod P, an action counted as often as the sortie takes it)."""
+    rc = reduced_cost(inst, f, pi, w)
     if arc_cost is not None:
-        rc += float(sum(arc_cost[a] for a in arcs_of(f)))
+        rc += float(sum(arc_cost[a] for a in arcs_of(f, period_of(inst))))
     return rc
 
 
@@ -417,8 +446,9 @@ class Search:
     def choose(self, support: list[tuple[Flight, float]]) -> tuple[BranchRow, BranchRow] | None:
         """The most fractional flow of the first family (in ``self.order``) with one."""
         flow: dict[Arc, float] = {}
+        period = period_of(self.inst)
         for f, v in support:
-            for a in arcs_of(f):
+            for a in arcs_of(f, period):
                 flow[a] = flow.get(a, 0.0) + v
         dep: dict[int, float] = {}
         arr: dict[int, float] = {}

@@ -176,7 +176,8 @@ class Pricer:
             (T+1, N+1, N+1) or None: an extra cost for the action from ``src`` to ``dst`` in slot t
             (``[t, 0, j]`` the departure to j, ``[t, j, 0]`` the flight home from j, ``[t, j, j]``
             a cover of j, else a move): the duals of branching rows (:mod:`.branch`). It depends on
-            the slot, the location and the action only, so dominance stays exact.
+            the slot, the location and the action only, so dominance stays exact. Periodic mode
+            (P, N+1, N+1), looked up mod P (a sortie pays it at every pass).
         """
         t0 = time.perf_counter()
         ends: list[list[np.ndarray]] = [[], [], [], []]
@@ -224,6 +225,8 @@ class Pricer:
             ext = np.arange(last + self.tc + 2) % self.period
             w = w[ext]
             cover_dual = np.asarray(cover_dual, dtype=float)[:, ext]
+            if arc_cost is not None:  # branching-row duals on the cycle's actions, slot s at s mod P
+                arc_cost = np.asarray(arc_cost, dtype=float)[ext]
         csum = np.concatenate([[0.0], np.cumsum(w)])
         # Charging after an arrival in slot t keeps the UAV busy in t+1..min(t+Tc, T) (periodic: t+Tc).
         cap = horizon if self.period is None else last + self.tc
