@@ -1,6 +1,6 @@
 """Branch-and-price on the sortie model: with and without the search, against the aggregated model.
 
-    python benchmarks/sortie_bnp.py [--time-limit 60] [--names line-6-T36,random-6-s1-T36]
+    python benchmarks/sortie_bnp.py [--time-limit 60] [--names line-6-T36,random-6-s1-T36] [--periodic]
 
 For each slotted instance of ``benchmarks/exact_scale.py`` named (default: line-4..6 and
 random-6-s1..s3 at T = 36), the sortie model first runs without branching (``Sortie(branch=False)``,
@@ -17,6 +17,11 @@ within ``--time-limit`` seconds on one HiGHS thread, from the best verified heur
 Each reports its status (optimal when its bound meets its verified schedule), the interval
 [bound, fleet], nodes (sortie: branch-and-price nodes; aggregated: HiGHS's), and wall-clock
 seconds; ``ratio`` is the b&p seconds over the aggregated seconds. Every schedule is verified.
+
+``--periodic``: the periodic rows of ``benchmarks/exact_scale.py`` with at most 9 subareas (P = 24
+and 36; ``--names`` picks among them), and two runs per row only, the sortie model without and
+with its branch-and-price (``root``, ``b&p``); ``ratio`` is then the b&p seconds over the root's.
+The aggregated model's periodic rows are measured by ``exact_scale.py --periodic`` itself.
 """
 
 from __future__ import annotations
@@ -85,15 +90,18 @@ def aggregated_run(inst: SlottedInstance, time_limit_s: float) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--time-limit", type=float, default=60.0)
-    ap.add_argument("--names", default=DEFAULT)
+    ap.add_argument("--names", default=None)
+    ap.add_argument("--periodic", action="store_true", help="the periodic rows (N <= 9), root and b&p only")
     args = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from exact_scale import instances
     from sortie import best_heuristic  # benchmarks/sortie.py: the best verified of spares and cle
 
-    names = set(args.names.split(","))
+    names = None if args.names is None and args.periodic else set((args.names or DEFAULT).split(","))
     rows, skipped = [], []
-    for inst in instances(names=names):
+    for inst in instances(periodic=args.periodic, names=names):
+        if args.periodic and inst.subareas > 9:
+            continue
         warm = best_heuristic(inst)
         if warm is None:
             skipped.append(f"{inst.name} (no heuristic schedule)")
@@ -103,6 +111,24 @@ def main(argv: list[str] | None = None) -> int:
             skipped.append(f"{inst.name} (the root alone is optimal: {root['interval']}, heuristic {warm.fleet})")
             continue
         bnp = sortie_run(inst, warm, True, args.time_limit)
+        if args.periodic:
+            rows.append(
+                {
+                    "instance": inst.name,
+                    "heuristic": warm.fleet,
+                    "root": root["status"],
+                    "root interval": root["interval"],
+                    "root s": root["s"],
+                    "b&p": bnp["status"],
+                    "b&p interval": bnp["interval"],
+                    "b&p nodes": bnp["nodes"],
+                    "b&p open": bnp["open"],
+                    "b&p s": bnp["s"],
+                    "ratio b&p/root": round(bnp["s"] / root["s"], 2) if root["s"] else None,
+                }
+            )
+            print(pd.DataFrame(rows[-1:]).to_string(index=False), flush=True)
+            continue
         first = sortie_run(inst, warm, True, args.time_limit, AGGREGATED_FIRST)
         agg = aggregated_run(inst, args.time_limit)
         rows.append(

@@ -410,6 +410,19 @@ def test_the_sortie_racer_runs_beside_a_two_core_search_and_the_answer_is_proven
         assert not any("raced beside" in n for n in alone.stats.notes)
 
 
+def test_the_sortie_racer_runs_beside_a_periodic_search_and_the_answer_is_proven():
+    """random-3-s2-P8 (optimum 6, the sortie root bound 5): in periodic mode too the sortie model
+    races beside a two-core search; the answer is the proven optimum with a verified cyclic schedule."""
+    inst = _periodic_gap()
+    raced = solve(inst, "milp", MilpParams(threads=2, force=True, time_limit_s=30))
+    assert raced.status.value == "optimal" and raced.uavs == 6 and raced.bound == 6 and raced.verified
+    assert raced.schedule is not None and raced.schedule.mode == "periodic"
+    assert raced.stats is not None and any("the sortie model raced beside" in n for n in raced.stats.notes)
+    alone = solve(inst, "milp", MilpParams(threads=2, force=True, time_limit_s=30, sortie_racer=False))
+    assert alone.uavs == 6 and alone.stats is not None
+    assert not any("raced beside" in n for n in alone.stats.notes)
+
+
 def test_the_racers_answer_combines_the_better_schedule_and_the_larger_bound():
     """`_combine`: the main search left [5, 7] with the warm start; the racer proved 6 with a schedule
     of 6 (verified here): optimal, bound from the racer, both proof logs kept."""

@@ -351,8 +351,9 @@ def running_sortie_threads() -> int:
 
 def _side_sortie(run: _Run, bound: int) -> OwnSearch | None:
     """The sortie model, where it races beside this run's search (``MilpParams.sortie_racer``): a
-    gap to close (a forced search at the bound only wants the model's own schedule)."""
-    if not run.params.sortie_racer or run.formulation.name != "aggregated" or run.instance.mode != "horizon":
+    gap to close (a forced search at the bound only wants the model's own schedule), in horizon or
+    periodic mode (its branch-and-price runs in both)."""
+    if not run.params.sortie_racer or run.formulation.name != "aggregated":
         return None
     if run.warm is None or bound >= run.warm.schedule.fleet or not run.trusted or racers(run.params) < 2:
         return None
