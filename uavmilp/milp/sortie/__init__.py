@@ -21,13 +21,13 @@ sorties to UAVs greedily by their station times. A restricted master gives
 schedules, never bounds.
 
 When the rounded-up bound stays below the best verified fleet and time is left, a
-branch-and-price search (:mod:`.branch`, horizon mode) runs on: its closed tree proves the
+branch-and-price search (:mod:`.branch`, horizon and periodic mode) runs on: its closed tree proves the
 incumbent optimal; an open one leaves the least bound over its open nodes.
 
 Periodic mode: the same model on the cycle (cover and busy rows for slots
 0..P-1, sorties departing in 0..P-1 and wrapping mod P), the LP and the
-Lagrangian bounds as in horizon mode; the UAV-timeline bound and the search are
-horizon mode's only (docs/formulation.md, "Periodic mode"). Modules:
+Lagrangian bounds as in horizon mode, the search on the cycle's arcs; the UAV-timeline
+bound is horizon mode's only (docs/formulation.md, "Periodic mode"). Modules:
 :mod:`.branch` (the branch-and-price search), :mod:`.flight` (the columns),
 :mod:`.pricing`, :mod:`.master`, :mod:`.decode`, :mod:`.profile` (time-profile
 duals for the timeline bound).
@@ -369,7 +369,7 @@ class _Run:
                 self.message = "time limit during pricing"
                 return
         # The timeline bound is a horizon argument (one UAV's chain of sorties from slot 0 to T);
-        # periodic mode proves with the LP and the Lagrangian bound only (docs/formulation.md).
+        # periodic mode's root proves with the LP and the Lagrangian bound only (docs/formulation.md).
         timeline = bool(form.chain_every) and inst.mode == "horizon"
         if timeline:
             # Every cover worth 1: the timeline bound is N (T-1) / (most covers of one UAV's timeline),

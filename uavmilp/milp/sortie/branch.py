@@ -15,6 +15,12 @@ destination) action: the pricing takes it as ``arc_cost``
 (:meth:`Pricer.run`) and stays exact. Hence a node's LP value, once pricing
 closes under the node's rows, bounds every schedule satisfying them.
 
+Periodic mode: the arcs are the cycle's, (slot mod P, source, destination), and a sortie's
+coefficient in a row is the number of times it takes an arc of the row's set (a sortie longer
+than P may pass one twice); the duals are arc costs on the cycle, which the pricer looks up at
+every unrolled slot mod P, so the node pricing stays exact (docs/formulation.md, "Branch-and-price
+in periodic mode"). Node solutions are decoded into cyclic schedules and verified.
+
 A node whose LP is fractional while every such flow is integral cannot be
 split further by this scheme: its restricted master is solved as a MIP, and
 if that gives no schedule at the node's bound the node stays open, the search
