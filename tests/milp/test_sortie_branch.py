@@ -365,6 +365,17 @@ def test_a_periodic_node_solution_is_decoded_verified_and_becomes_the_incumbent(
     assert verify(inst, out.schedule).ok
 
 
+def test_a_periodic_node_the_scheme_cannot_split_goes_to_its_mip_and_stays_open(monkeypatch):
+    """random-3-s2-P8 with no flow to branch on: the root node's restricted master MIP (F <= 5, its
+    solutions decoded periodically and verified) finds no 5-UAV schedule, as there is none (the
+    optimum is 6): the node stays open at 5 and optimality is not claimed."""
+    search = _search(_periodic_gap())
+    monkeypatch.setattr(Search, "choose", lambda self, support: None)
+    got = search.run()
+    assert (got.closed, got.open_nodes, got.bound, got.nodes) == (False, 1, 5, 1)
+    assert "stay open" in got.message and got.schedule.fleet == 6
+
+
 def test_a_periodic_search_out_of_time_gives_feasible_and_the_root_bound(monkeypatch):
     """The search's first node runs out of time: feasible at the incumbent, the root's bound 5 (the
     optimum is 6)."""

@@ -80,7 +80,8 @@ def period_of(instance: SlottedInstance) -> int | None:
 
 @dataclass(frozen=True)
 class BranchRow:
-    """A branching constraint: the sorties using an action of ``arcs`` number ``<= rhs`` or ``>= rhs``."""
+    """A branching constraint: the sorties using an action of ``arcs`` number ``<= rhs`` or ``>= rhs``
+    (periodic mode: each counted as often as it takes one, every pass round the cycle)."""
 
     what: str  # "depart", "arrive", "move"
     arcs: frozenset[Arc]
