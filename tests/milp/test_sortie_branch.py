@@ -259,11 +259,36 @@ def test_strong_branching_takes_the_flow_whose_weaker_child_lp_is_highest_and_re
     assert chosen[0].sense == "<=" and chosen[1].sense == ">=" and chosen[1].rhs == chosen[0].rhs + 1
 
 
+def test_a_trial_lp_stopped_early_is_below_the_child_lp_and_the_limit_is_lifted_after():
+    inst = _gap()
+    search = _search(inst)
+    _, x, _ = search.node_lp(())
+    master = search.master
+    support = [(f, float(v)) for f, v in zip(master.flights, x[master.flight_cols]) if v > 1e-9]
+    search.strong = 1
+    pair = search.choose(support, ())
+    assert pair is not None
+    lows, fulls = [], []
+    for child in pair:
+        master.set_rows((child,), master.art_cost)
+        lows.append(master.trial_lp(30.0, 1))
+        assert master.h.getOptionValue("simplex_iteration_limit")[1] == 2**31 - 1
+        fulls.append(_lp(master))
+        master.set_rows((), master.art_cost)
+        _lp(master)  # back at the parent's basis for the next child
+    assert all(lo is not None for lo in lows)
+    # From the parent's dual feasible basis the dual simplex only raises the objective.
+    assert all(lo <= full + 1e-9 for lo, full in zip(lows, fulls))
+    assert any(lo < full - 1e-9 for lo, full in zip(lows, fulls))  # one iteration did not finish one
+
+
 def test_strong_branching_needs_one_candidate_at_least():
     from uavmilp.errors import InputError
 
     with pytest.raises(InputError, match="strong_branching"):
         Sortie(strong_branching=0)
+    with pytest.raises(InputError, match="trial_iterations"):
+        Sortie(trial_iterations=0)
 
 
 @pytest.mark.parametrize("strong", [1, 3])
@@ -439,7 +464,7 @@ def test_a_periodic_node_the_scheme_cannot_split_goes_to_its_mip_and_stays_open(
     solutions decoded periodically and verified) finds no 5-UAV schedule, as there is none (the
     optimum is 6): the node stays open at 5 and optimality is not claimed."""
     search = _search(_periodic_gap())
-    monkeypatch.setattr(Search, "choose", lambda self, support: None)
+    monkeypatch.setattr(Search, "choose", lambda self, support, rows=(): None)
     got = search.run()
     assert (got.closed, got.open_nodes, got.bound, got.nodes) == (False, 1, 5, 1)
     assert "stay open" in got.message and got.schedule.fleet == 6

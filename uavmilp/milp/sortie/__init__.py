@@ -51,7 +51,7 @@ from ...progress import Clock, Progress
 from ...schedule import Schedule
 from ...verify import verify
 from ..highs import ceil_bound, set_start, solve_mip
-from .branch import FAMILIES, ORDER, STRONG, Search, SearchOutcome
+from .branch import FAMILIES, ORDER, STRONG, TRIAL_ITERATIONS, Search, SearchOutcome
 from .decode import decode, decode_periodic
 from .flight import Flight, busy_slots, cover_slots, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost
@@ -162,6 +162,9 @@ class Sortie:
     strong_branching
         The most fractional flows tried per node; the one whose weaker child's restricted master
         LP is highest is branched on (1: the most fractional flow, no trial LPs).
+    trial_iterations
+        The dual simplex iterations each of those trial LPs may take (its value after them ranks
+        the flow; it is never a bound).
     branch_mip_share
         With ``branch``, the root's restricted master MIP gets at most this share of the time
         left (the search needs the rest).
@@ -192,6 +195,7 @@ class Sortie:
         branch_mip_share: float = 0.5,
         branch_order: tuple[str, ...] = ORDER,
         strong_branching: int = STRONG,
+        trial_iterations: int = TRIAL_ITERATIONS,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -218,6 +222,7 @@ class Sortie:
         self.branch_order = tuple(branch_order)
         check_int("strong_branching", strong_branching, minimum=1)
         self.strong_branching = strong_branching
+        self.trial_iterations = check_int("trial_iterations", trial_iterations, minimum=1)
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -351,6 +356,7 @@ class _Run:
             order=self.form.branch_order,
             clock=self.clock,
             strong=self.form.strong_branching,
+            trial_iterations=self.form.trial_iterations,
         )
         self.search = self.searching.run()
         self.searching = None

@@ -60,6 +60,9 @@ FAMILIES = ("depart", "arrive", "move")
 # Five proved 10 of the 12 hardest exact-scale rows within 60 s, three 9, the most fractional flow
 # alone 7 (docs/formulation.md, "Strong branching").
 STRONG = 5
+# Dual simplex iterations per trial LP: a median trial LP takes about 175 on line-6-T48, and 30
+# proved 4 of 4 hard rows within 60 s where full trials proved 2 (docs/formulation.md).
+TRIAL_ITERATIONS = 30
 _NODE_MIP_SHARE = 0.25  # of the time left, for the restricted master MIP of a node with integral flows
 
 
@@ -304,8 +307,9 @@ class Search:
         order: tuple[str, ...] = ORDER,
         clock: Clock | None = None,
         strong: int = STRONG,
+        trial_iterations: int = TRIAL_ITERATIONS,
     ) -> None:
-        self.order, self.strong = order, strong
+        self.order, self.strong, self.trial_iterations = order, strong, trial_iterations
         self.clock = clock
         self.inst, self.progress, self.deadline = instance, progress, deadline
         self.incumbent = incumbent
@@ -520,10 +524,10 @@ class Search:
                 for child in pair:
                     master.set_rows((*rows, child), master.art_cost)
                     left = self.left()
-                    lp = master.solve_lp(left) if left > 0 else None
-                    if lp is None:
+                    value = master.trial_lp(left, self.trial_iterations) if left > 0 else None
+                    if value is None:
                         return best  # out of time: the best so far (the most fractional at first)
-                    values.append(lp[0])
+                    values.append(value)
                 key = (min(values), max(values))
                 if key > best_key:
                     best, best_key = pair, key

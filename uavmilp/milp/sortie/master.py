@@ -12,6 +12,8 @@ from ...result import Termination
 from ..highs import new_highs, run, set_options, termination_of
 from .flight import Action, Flight, busy_slots, cover_slots
 
+_NO_LIMIT = 2**31 - 1  # HiGHS's default simplex_iteration_limit
+
 
 class Master:
     """The restricted master LP in HiGHS.
@@ -93,7 +95,9 @@ class Master:
         self.columns += k
         return k
 
-    def solve_lp(self, time_limit_s: float, central: bool = False) -> tuple[float, np.ndarray, np.ndarray] | None:
+    def solve_lp(
+        self, time_limit_s: float, central: bool = False, stopped: tuple[Termination, ...] = ()
+    ) -> tuple[float, np.ndarray, np.ndarray] | None:
         """(objective, cover duals (N+1, T+1), busy prices w (T+1,)) or None if the LP did not finish
         (periodic mode: (N+1, P) and (P,)).
 
@@ -109,7 +113,7 @@ class Master:
         finished = run(h, clock)  # in a thread of its own: a Ctrl-C stops it (uavmilp.milp.highs.run)
         if clock.interrupted:
             raise KeyboardInterrupt  # the column generation ends with what it has (uavmilp.milp.sortie)
-        if not finished or termination_of(h.getModelStatus()) != Termination.OPTIMAL:
+        if not finished or termination_of(h.getModelStatus()) not in (Termination.OPTIMAL, *stopped):
             return None
         y = np.asarray(h.getSolution().row_dual, dtype=float)
         pi = dual_array(self.inst)
@@ -117,6 +121,19 @@ class Master:
         # HiGHS: reduced cost = c - A^T y; a binding <= row of a minimisation has y <= 0.
         w = np.maximum(0.0, -y[self.busy0 : self.rows])  # rows past self.rows: branching rows (.branch)
         return float(h.getInfo().objective_function_value), pi, w
+
+    def trial_lp(self, time_limit_s: float, iterations: int) -> float | None:
+        """The restricted master LP's objective after at most ``iterations`` simplex iterations
+        (None if it did not get that far): a value to rank branching candidates by, never a bound.
+
+        From a dual feasible basis the dual simplex raises the objective towards the optimum with
+        every iteration, so a value stopped early is a cheaper, smaller version of the same ranking."""
+        set_options(self.h, [("simplex_iteration_limit", int(iterations))])
+        try:
+            got = self.solve_lp(time_limit_s, stopped=(Termination.ITERATION_LIMIT,))
+        finally:
+            set_options(self.h, [("simplex_iteration_limit", _NO_LIMIT)])
+        return None if got is None else got[0]
 
     def artificial_in_use(self) -> bool:
         if not self.artificial:
