@@ -273,7 +273,9 @@ def test_a_trial_lp_stopped_early_is_below_the_child_lp_and_the_limit_is_lifted_
         master.set_rows((child,), master.art_cost)
         lows.append(master.trial_lp(30.0, 1))
         assert master.h.getOptionValue("simplex_iteration_limit")[1] == 2**31 - 1
-        fulls.append(_lp(master))
+        full = master.trial_lp(30.0)  # no limit: the child's restricted master LP at its optimum
+        assert full is not None and full == pytest.approx(_lp(master), abs=1e-9)
+        fulls.append(full)
         master.set_rows((), master.art_cost)
         _lp(master)  # back at the parent's basis for the next child
     assert all(lo is not None for lo in lows)

@@ -163,8 +163,8 @@ class Sortie:
         The most fractional flows tried per node; the one whose weaker child's restricted master
         LP is highest is branched on (1: the most fractional flow, no trial LPs).
     trial_iterations
-        The dual simplex iterations each of those trial LPs may take (its value after them ranks
-        the flow; it is never a bound).
+        The dual simplex iterations each of those trial LPs may take (None: to optimality); its
+        value after them ranks the flow and is never a bound.
     branch_mip_share
         With ``branch``, the root's restricted master MIP gets at most this share of the time
         left (the search needs the rest).
@@ -195,7 +195,7 @@ class Sortie:
         branch_mip_share: float = 0.5,
         branch_order: tuple[str, ...] = ORDER,
         strong_branching: int = STRONG,
-        trial_iterations: int = TRIAL_ITERATIONS,
+        trial_iterations: int | None = TRIAL_ITERATIONS,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -222,7 +222,9 @@ class Sortie:
         self.branch_order = tuple(branch_order)
         check_int("strong_branching", strong_branching, minimum=1)
         self.strong_branching = strong_branching
-        self.trial_iterations = check_int("trial_iterations", trial_iterations, minimum=1)
+        if trial_iterations is not None:
+            check_int("trial_iterations", trial_iterations, minimum=1)
+        self.trial_iterations = trial_iterations
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""

@@ -60,9 +60,9 @@ FAMILIES = ("depart", "arrive", "move")
 # Five proved 10 of the 12 hardest exact-scale rows within 60 s, three 9, the most fractional flow
 # alone 7 (docs/formulation.md, "Strong branching").
 STRONG = 5
-# Dual simplex iterations per trial LP: a median trial LP takes about 175 on line-6-T48, and 30
-# proved 4 of 4 hard rows within 60 s where full trials proved 2 (docs/formulation.md).
-TRIAL_ITERATIONS = 30
+# Trial LPs to optimality by default: stopped after 30 dual simplex iterations they proved 5 of the
+# 6 hardest T = 48 rows in the default two-core run, to optimality 6 (docs/formulation.md).
+TRIAL_ITERATIONS: int | None = None
 _NODE_MIP_SHARE = 0.25  # of the time left, for the restricted master MIP of a node with integral flows
 
 
@@ -307,7 +307,7 @@ class Search:
         order: tuple[str, ...] = ORDER,
         clock: Clock | None = None,
         strong: int = STRONG,
-        trial_iterations: int = TRIAL_ITERATIONS,
+        trial_iterations: int | None = TRIAL_ITERATIONS,
     ) -> None:
         self.order, self.strong, self.trial_iterations = order, strong, trial_iterations
         self.clock = clock

@@ -122,12 +122,16 @@ class Master:
         w = np.maximum(0.0, -y[self.busy0 : self.rows])  # rows past self.rows: branching rows (.branch)
         return float(h.getInfo().objective_function_value), pi, w
 
-    def trial_lp(self, time_limit_s: float, iterations: int) -> float | None:
-        """The restricted master LP's objective after at most ``iterations`` simplex iterations
-        (None if it did not get that far): a value to rank branching candidates by, never a bound.
+    def trial_lp(self, time_limit_s: float, iterations: int | None = None) -> float | None:
+        """The restricted master LP's objective, after at most ``iterations`` simplex iterations
+        (None: at its optimum), or None if it did not get that far: a value to rank branching
+        candidates by.
 
         From a dual feasible basis the dual simplex raises the objective towards the optimum with
         every iteration, so a value stopped early is a cheaper, smaller version of the same ranking."""
+        if iterations is None:
+            got = self.solve_lp(time_limit_s)
+            return None if got is None else got[0]
         set_options(self.h, [("simplex_iteration_limit", int(iterations))])
         try:
             got = self.solve_lp(time_limit_s, stopped=(Termination.ITERATION_LIMIT,))
