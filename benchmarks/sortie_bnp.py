@@ -1,6 +1,7 @@
 """Branch-and-price on the sortie model: with and without the search, against the aggregated model.
 
     python benchmarks/sortie_bnp.py [--time-limit 60] [--names line-6-T36,random-6-s1-T36] [--periodic]
+        [--strong 1,3,5]
 
 For each slotted instance of ``benchmarks/exact_scale.py`` named (default: line-4..6 and
 random-6-s1..s3 at T = 36), the sortie model first runs without branching (``Sortie(branch=False)``,
@@ -22,6 +23,10 @@ seconds; ``ratio`` is the b&p seconds over the aggregated seconds. Every schedul
 and 36; ``--names`` picks among them), and two runs per row only, the sortie model without and
 with its branch-and-price (``root``, ``b&p``); ``ratio`` is then the b&p seconds over the root's.
 The aggregated model's periodic rows are measured by ``exact_scale.py --periodic`` itself.
+
+``--strong 1,3,5``: instead, the sortie model with its branch-and-price once per value of
+``Sortie(strong_branching=K)`` (1: the most fractional flow alone; docs/formulation.md, "Strong
+branching"), on the rows where the root leaves a gap: status, interval, nodes and seconds per K.
 """
 
 from __future__ import annotations
@@ -49,9 +54,13 @@ DEFAULT = ",".join(
 AGGREGATED_FIRST = ("depart", "arrive", "move")
 
 
-def sortie_run(inst: SlottedInstance, warm, branch: bool, time_limit_s: float, order=None) -> dict:
+def sortie_run(
+    inst: SlottedInstance, warm, branch: bool, time_limit_s: float, order=None, strong: int | None = None
+) -> dict:
     t0 = time.perf_counter()
-    kw = {} if order is None else {"branch_order": order}
+    kw: dict = {} if order is None else {"branch_order": order}
+    if strong is not None:
+        kw["strong_branching"] = strong
     out = Sortie(branch=branch, threads=1, **kw).solve(
         inst, fleet_bound=combinatorial_bound(inst) or 1, warm=warm, time_limit_s=time_limit_s, progress=silent()
     )
@@ -92,7 +101,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--names", default=None)
     ap.add_argument("--periodic", action="store_true", help="the periodic rows (N <= 9), root and b&p only")
+    ap.add_argument(
+        "--strong", default=None, help="candidates for strong branching, e.g. 1,3,5: b&p once per value, nothing else"
+    )
     args = ap.parse_args(argv)
+    strongs = None if args.strong is None else [int(k) for k in args.strong.split(",")]
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from exact_scale import instances
     from sortie import best_heuristic  # benchmarks/sortie.py: the best verified of spares and cle
@@ -109,6 +122,14 @@ def main(argv: list[str] | None = None) -> int:
         root = sortie_run(inst, warm, False, args.time_limit)
         if root["status"] == "optimal":
             skipped.append(f"{inst.name} (the root alone is optimal: {root['interval']}, heuristic {warm.fleet})")
+            continue
+        if strongs is not None:
+            row: dict = {"instance": inst.name, "heuristic": warm.fleet, "root interval": root["interval"]}
+            for k in strongs:
+                got = sortie_run(inst, warm, True, args.time_limit, strong=k)
+                row[f"K={k}"] = f"{got['status']} {got['interval']}, {got['nodes']} nodes, {got['s']} s"
+            rows.append(row)
+            print(pd.DataFrame(rows[-1:]).to_string(index=False), flush=True)
             continue
         bnp = sortie_run(inst, warm, True, args.time_limit)
         if args.periodic:
