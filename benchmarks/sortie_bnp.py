@@ -124,46 +124,32 @@ def main(argv: list[str] | None = None) -> int:
             skipped.append(f"{inst.name} (the root alone is optimal: {root['interval']}, heuristic {warm.fleet})")
             continue
         if strongs is not None:
-            row: dict = {"instance": inst.name, "heuristic": warm.fleet, "root interval": root["interval"]}
+            ablation: dict = {"instance": inst.name, "heuristic": warm.fleet, "root interval": root["interval"]}
             for k in strongs:
                 got = sortie_run(inst, warm, True, args.time_limit, strong=k)
-                row[f"K={k}"] = f"{got['status']} {got['interval']}, {got['nodes']} nodes, {got['s']} s"
-            rows.append(row)
+                ablation[f"K={k}"] = f"{got['status']} {got['interval']}, {got['nodes']} nodes, {got['s']} s"
+            rows.append(ablation)
             print(pd.DataFrame(rows[-1:]).to_string(index=False), flush=True)
             continue
         bnp = sortie_run(inst, warm, True, args.time_limit)
+        row = {
+            "instance": inst.name,
+            "heuristic": warm.fleet,
+            "root": root["status"],
+            "root interval": root["interval"],
+            "root s": root["s"],
+            "b&p": bnp["status"],
+            "b&p interval": bnp["interval"],
+            "b&p nodes": bnp["nodes"],
+            "b&p open": bnp["open"],
+            "b&p s": bnp["s"],
+        }
         if args.periodic:
-            rows.append(
-                {
-                    "instance": inst.name,
-                    "heuristic": warm.fleet,
-                    "root": root["status"],
-                    "root interval": root["interval"],
-                    "root s": root["s"],
-                    "b&p": bnp["status"],
-                    "b&p interval": bnp["interval"],
-                    "b&p nodes": bnp["nodes"],
-                    "b&p open": bnp["open"],
-                    "b&p s": bnp["s"],
-                    "ratio b&p/root": round(bnp["s"] / root["s"], 2) if root["s"] else None,
-                }
-            )
-            print(pd.DataFrame(rows[-1:]).to_string(index=False), flush=True)
-            continue
-        first = sortie_run(inst, warm, True, args.time_limit, AGGREGATED_FIRST)
-        agg = aggregated_run(inst, args.time_limit)
-        rows.append(
-            {
-                "instance": inst.name,
-                "heuristic": warm.fleet,
-                "root": root["status"],
-                "root interval": root["interval"],
-                "root s": root["s"],
-                "b&p": bnp["status"],
-                "b&p interval": bnp["interval"],
-                "b&p nodes": bnp["nodes"],
-                "b&p open": bnp["open"],
-                "b&p s": bnp["s"],
+            row["ratio b&p/root"] = round(bnp["s"] / root["s"], 2) if root["s"] else None
+        else:
+            first = sortie_run(inst, warm, True, args.time_limit, AGGREGATED_FIRST)
+            agg = aggregated_run(inst, args.time_limit)
+            row |= {
                 "d,a,m": first["status"],
                 "d,a,m interval": first["interval"],
                 "d,a,m nodes": first["nodes"],
@@ -174,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
                 "agg s": agg["s"],
                 "ratio b&p/agg": round(bnp["s"] / agg["s"], 2) if agg["s"] else None,
             }
-        )
+        rows.append(row)
         print(pd.DataFrame(rows[-1:]).to_string(index=False), flush=True)
     print()
     print(f"time limit {args.time_limit:g} s per run, one HiGHS thread")

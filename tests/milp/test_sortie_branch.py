@@ -88,12 +88,12 @@ def _lp(master: BranchMaster) -> float:
     return got[0]
 
 
-@pytest.mark.parametrize("order", [("depart",), ("arrive",), ("move",)])
-def test_a_node_lp_by_column_generation_equals_the_lp_over_every_sortie(order):
-    inst = _gap()
-    flights = all_sorties(inst)
+def _node_lps_match_the_lp_over_every_sortie(
+    inst: SlottedInstance, flights: list[Flight], order: tuple[str, ...]
+) -> tuple[BranchRow, BranchRow]:
+    """The root's branching pair (as the search would choose it): each child's LP by column
+    generation equals the LP over ``flights`` (every sortie) under the same row; returns the pair."""
     search = _search(inst, order=order)
-    # The root LP's most fractional flow of the family, as the search would branch on it.
     value, x, in_use = search.node_lp(())
     support = [(f, float(v)) for f, v in zip(search.master.flights, x[search.master.flight_cols]) if v > 1e-9]
     pair = search.choose(support)
@@ -111,6 +111,13 @@ def test_a_node_lp_by_column_generation_equals_the_lp_over_every_sortie(order):
         assert node_value == pytest.approx(brute, abs=1e-7)
         moved += node_value > value + 1e-7
     assert moved >= 1  # the rows bite: the test compares constrained LPs, not the root's twice
+    return pair
+
+
+@pytest.mark.parametrize("order", [("depart",), ("arrive",), ("move",)])
+def test_a_node_lp_by_column_generation_equals_the_lp_over_every_sortie(order):
+    inst = _gap()
+    pair = _node_lps_match_the_lp_over_every_sortie(inst, all_sorties(inst), order)
     assert pair[0].what == order[0]
 
 
@@ -408,25 +415,8 @@ def test_periodic_branch_rows_count_every_pass_of_a_wrapping_sortie():
 @pytest.mark.parametrize("order", [("depart",), ("move",)])
 def test_a_periodic_node_lp_by_column_generation_equals_the_lp_over_every_sortie(order):
     inst = generate("random", n=2, seed=1, horizon=6, mode="periodic")
-    flights = periodic_sorties(inst)
-    search = _search(inst, order=order)
-    value, x, in_use = search.node_lp(())
-    support = [(f, float(v)) for f, v in zip(search.master.flights, x[search.master.flight_cols]) if v > 1e-9]
-    pair = search.choose(support)
-    assert pair is not None and not in_use
-    full = BranchMaster(inst, 1, 4)
-    full.add(flights)
-    full.set_rows((), 1.0)
-    assert _lp(full) == pytest.approx(value, abs=1e-7)
-    moved = 0
-    for row in pair:
-        node_value, _, node_in_use = search.node_lp((row,))
-        full.set_rows((row,), 1e4)
-        brute = _lp(full)
-        assert not node_in_use and not full.art_in_use()
-        assert node_value == pytest.approx(brute, abs=1e-7)
-        moved += node_value > value + 1e-7
-    assert moved >= 1
+    pair = _node_lps_match_the_lp_over_every_sortie(inst, periodic_sorties(inst), order)
+    assert pair[0].what == order[0]
 
 
 def test_the_periodic_search_proves_the_optimum_the_root_bound_misses():
