@@ -64,7 +64,7 @@ class MilpParams:
         Race the sortie model's branch-and-price beside the aggregated
         model's search, on a core of its own (the descent's portfolio gets
         one fewer), when the run has two cores or more and the search starts
-        with a gap (horizon mode): the first proof ends both (docs/bounds.md,
+        with a gap (horizon or periodic mode): the first proof ends both (docs/bounds.md,
         "The portfolio").
     formulation
         A name in ``uavmilp.milp.FORMULATIONS``: ``aggregated`` (the

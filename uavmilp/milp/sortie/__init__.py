@@ -54,7 +54,7 @@ from ..highs import ceil_bound, set_start, solve_mip
 from .branch import FAMILIES, ORDER, STRONG, TRIAL_ITERATIONS, Search, SearchOutcome
 from .decode import decode, decode_periodic
 from .flight import Flight, busy_slots, cover_slots, flight_energy_left, flights_of
-from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost
+from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost, time_left
 from .pricing import RC_TOL, Chain, OutOfTimeInPricing, Pricer, Pricing
 from .profile import time_profile_duals
 
@@ -304,9 +304,7 @@ class _Run:
         self.searching: Search | None = None
 
     def left(self, deadline: float | None = None) -> float:
-        if self.clock is not None and (self.clock.cancelled or self.clock.interrupted):
-            return -1.0  # stopped from outside: every step ends as at its deadline
-        return (self.deadline if deadline is None else deadline) - time.perf_counter()
+        return time_left(self.deadline if deadline is None else deadline, self.clock)
 
     @property
     def branches(self) -> bool:

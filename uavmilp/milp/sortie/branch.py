@@ -42,8 +42,8 @@ from ...schedule import COVER, Schedule
 from ...verify import verify
 from ..highs import ceil_bound, set_options, solve_mip
 from .decode import decode
-from .flight import Flight, flights_of
-from .master import Master, reduced_cost
+from .flight import Flight, busy_slots, flights_of, period_of
+from .master import Master, reduced_cost, time_left
 from .pricing import RC_TOL, OutOfTimeInPricing, Pricer
 
 Arc = tuple[int, int, int]  # (slot, src, dst); src == dst a cover, 0 the station
@@ -79,11 +79,6 @@ def arcs_of(flight: Flight, period: int | None = None) -> tuple[Arc, ...]:
 
 def _slot(t: int, period: int | None) -> int:
     return t if period is None else t % period
-
-
-def period_of(instance: SlottedInstance) -> int | None:
-    """P in periodic mode (the branching rows' slots are the cycle's), None in horizon mode."""
-    return instance.horizon if instance.mode == "periodic" else None
 
 
 @dataclass(frozen=True)
@@ -148,7 +143,6 @@ class BranchMaster(Master):
         self.index: dict[frozenset[Arc], int] = {}
         self.branch: tuple[BranchRow, ...] = ()
         self.flight_cols: list[int] = []
-        self.period = period_of(instance)
         self.flight_arcs: list[tuple[Arc, ...]] = []  # per flight, its actions (a multiset in periodic mode)
         self.art_cols: list[int] = []  # two per quantity
         self.art_cost = 1.0
@@ -213,7 +207,7 @@ class BranchMaster(Master):
             idx = np.arange(self.rows, self.rows + k, dtype=np.int32)
             self.h.changeRowsBounds(k, idx, lower, upper)
             # New row bounds leave the basis dual feasible, not primal: the dual simplex goes on from
-            # it (about half the time per node LP of the primal's phase 1, benchmarks/sortie_bnp.py).
+            # it (0.71x the time of the primal throughout on line-6-T36, docs/formulation.md).
             set_options(self.h, [("simplex_strategy", _DUAL_SIMPLEX)])
         self.set_art_cost(art_cost)
 
@@ -237,8 +231,7 @@ class BranchMaster(Master):
         if not self.quantities:
             return None
         n = self.inst.subareas
-        slots = self.inst.horizon if self.period is not None else self.inst.horizon + 1
-        cost = np.zeros((slots, n + 1, n + 1))
+        cost = np.zeros((busy_slots(self.inst), n + 1, n + 1))
         for q, yr in zip(self.quantities, y):
             if yr != 0.0:
                 for t, a, b in q:
@@ -333,9 +326,7 @@ class Search:
         return self.incumbent.fleet
 
     def left(self) -> float:
-        if self.clock is not None and (self.clock.cancelled or self.clock.interrupted):
-            return -1.0  # stopped from outside: the search ends as at its deadline
-        return self.deadline - time.perf_counter()
+        return time_left(self.deadline, self.clock)
 
     def bound(self) -> int:
         """The least bound over open nodes (the one being solved included), or the incumbent."""
@@ -506,9 +497,9 @@ class Search:
     @staticmethod
     def most_fractional(items: list[tuple[frozenset[Arc], float]], k: int = 1) -> list[tuple[frozenset[Arc], float]]:
         """The ``k`` flows farthest from an integer, most fractional first (ties: first listed)."""
-        gaps = [(min(v - math.floor(v), math.ceil(v) - v), i) for i, (_, v) in enumerate(items)]
-        best = sorted(((-g, i) for g, i in gaps if g > _INT_TOL), key=lambda z: z[0])[:k]
-        return [items[i] for _, i in best]
+        gaps = [min(v - math.floor(v), math.ceil(v) - v) for _, v in items]
+        best = sorted((i for i, g in enumerate(gaps) if g > _INT_TOL), key=lambda i: -gaps[i])  # stable
+        return [items[i] for i in best[:k]]
 
     def strongest(
         self, pairs: list[tuple[BranchRow, BranchRow]], rows: tuple[BranchRow, ...]

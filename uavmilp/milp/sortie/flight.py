@@ -41,6 +41,11 @@ class Flight:
         return min(self.arrive + instance.charge_slots, instance.horizon)
 
 
+def period_of(instance: SlottedInstance) -> int | None:
+    """P in periodic mode (rows and branching arcs are the cycle's, slots taken mod P), else None."""
+    return instance.horizon if instance.mode == "periodic" else None
+
+
 def cover_slots(instance: SlottedInstance) -> range:
     """The slots with cover rows: 1..T-1 in horizon mode, 0..P-1 in periodic mode."""
     if instance.mode == "periodic":

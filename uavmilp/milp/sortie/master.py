@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -10,7 +11,7 @@ from ...instance import SlottedInstance
 from ...progress import Clock
 from ...result import Termination
 from ..highs import new_highs, run, set_options, termination_of
-from .flight import Action, Flight, busy_slots, cover_slots
+from .flight import Action, Flight, busy_slots, cover_slots, period_of
 
 _NO_LIMIT = 2**31 - 1  # HiGHS's default simplex_iteration_limit
 
@@ -33,7 +34,7 @@ class Master:
         self.clock: Clock | None = None  # the run's clock, if any: the LP solves derive theirs from it
         n = instance.subareas
         self.slots = cover_slots(instance)
-        self.period = instance.horizon if instance.mode == "periodic" else None
+        self.period = period_of(instance)
         self.n_busy = busy_slots(instance)
         self.n_cover = n * len(self.slots)
         self.busy0 = self.n_cover
@@ -144,6 +145,14 @@ class Master:
             return False
         x = np.asarray(self.h.getSolution().col_value)
         return bool(x[self.artificial].max() > 1e-9)
+
+
+def time_left(deadline: float, clock: Clock | None) -> float:
+    """Seconds to ``deadline``, or -1 once ``clock`` is cancelled or interrupted (stopped from
+    outside: every step then ends as at its deadline)."""
+    if clock is not None and (clock.cancelled or clock.interrupted):
+        return -1.0
+    return deadline - time.perf_counter()
 
 
 def dual_array(instance: SlottedInstance) -> np.ndarray:

@@ -12,7 +12,7 @@ from ...bounds import sortie_cover_cap
 from ...energy import slots_upper, tolerance
 from ...instance import SlottedInstance
 from ...schedule import COVER, MOVE
-from .flight import Action, Flight
+from .flight import Action, Flight, period_of
 
 RC_TOL = 1e-9  # a column prices out below -RC_TOL (reduced costs are O(1): the objective is a UAV count)
 _PRUNE_SLACK = 1e-9  # relative: a label is dropped only when even the cheapest way home misses by this much more
@@ -95,7 +95,7 @@ class Pricer:
     def __init__(self, instance: SlottedInstance) -> None:
         self.inst = instance
         self.n, self.horizon, self.tc = instance.subareas, instance.horizon, instance.charge_slots
-        self.period = instance.horizon if instance.mode == "periodic" else None
+        self.period = period_of(instance)
         self.full = float(instance.battery)
         self.eps = tolerance(instance.battery)
         self.cover = np.asarray(instance.cover, dtype=float)
