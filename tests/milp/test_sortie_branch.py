@@ -473,14 +473,14 @@ def test_a_periodic_search_out_of_time_gives_feasible_and_the_root_bound(monkeyp
 
 
 def test_a_periodic_time_limit_leaves_the_tree_open_with_a_valid_bound():
-    """line-4-P8 (optimum 8, proven by the aggregated model in the slow test below): one second is
-    not enough to close the tree; the answer is feasible, its bound the root's 7, and nodes ran."""
-    inst = generate("line", n=4, horizon=8, mode="periodic")
+    """grid-3x3-P24 (optimum 16, tests/milp/test_sortie_cycle.py): three seconds are not enough to
+    close the tree; the answer is feasible, its bound the root's 15, and nodes ran."""
+    inst = generate("grid", rows=3, cols=3, horizon=24, mode="periodic")
     out = Sortie(threads=1).solve(
-        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=1.0, progress=silent()
+        inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=3.0, progress=silent()
     )
     assert out.nodes >= 1 and out.open_nodes >= 1 and not out.tree_closed
-    assert out.bound == 7 and out.schedule is not None and out.schedule.fleet == 8
+    assert out.bound == 15 and out.schedule is not None and out.schedule.fleet >= 16
     assert verify(inst, out.schedule).ok
 
 

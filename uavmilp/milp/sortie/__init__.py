@@ -51,7 +51,8 @@ from ...progress import Clock, Progress
 from ...schedule import Schedule
 from ...verify import verify
 from ..highs import ceil_bound, set_start, solve_mip
-from .branch import FAMILIES, ORDER, STRONG, TRIAL_ITERATIONS, Search, SearchOutcome
+from .branch import FAMILIES, ORDER, PERIODIC_ORDER, PERIODIC_STRONG, STRONG, TRIAL_ITERATIONS, Search, SearchOutcome
+from .cycle import periodic_rows
 from .decode import decode, decode_periodic
 from .flight import Flight, busy_slots, cover_slots, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost, time_left
@@ -155,13 +156,19 @@ class Sortie:
     time_profile
         Before the first iteration, the timeline bound at the time-profile duals too
         (:func:`time_profile_duals`).
-    branch, node_limit, branch_order
+    branch, node_limit, branch_order, periodic_order
         Branch-and-price (:mod:`.branch`) after the root when its bound is below the best
         verified fleet; at most ``node_limit`` nodes (None: no limit); the branching families
-        in order (``"depart"``, ``"arrive"``, ``"move"``; default: single moves only).
-    strong_branching
-        The most fractional flows tried per node; the one whose weaker child's restricted master
-        LP is highest is branched on (1: the most fractional flow, no trial LPs).
+        in order (``"depart"``, ``"arrive"``, ``"move"``), in horizon mode (default: single moves
+        only) and in periodic mode (default: departures per slot, then single moves).
+    cycle_cuts, fix_rotation
+        Periodic mode: the search's root keeps the cycle cuts and the rotation row of
+        :mod:`.cycle` (at least ceil(P / D_j) moves into each subarea per cycle; a move into one
+        subarea in slot 0).
+    strong_branching, periodic_strong_branching
+        The most fractional flows tried per node, in horizon and in periodic mode; the one whose
+        weaker child's restricted master LP is highest is branched on (1: the most fractional
+        flow, no trial LPs).
     trial_iterations
         The dual simplex iterations each of those trial LPs may take (None: to optimality); its
         value after them ranks the flow and is never a bound.
@@ -196,6 +203,10 @@ class Sortie:
         branch_order: tuple[str, ...] = ORDER,
         strong_branching: int = STRONG,
         trial_iterations: int | None = TRIAL_ITERATIONS,
+        periodic_order: tuple[str, ...] = PERIODIC_ORDER,
+        periodic_strong_branching: int = PERIODIC_STRONG,
+        cycle_cuts: bool = True,
+        fix_rotation: bool = True,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -214,14 +225,20 @@ class Sortie:
         self.branch = branch
         self.node_limit = node_limit
         self.branch_mip_share = branch_mip_share
-        for what in branch_order:
-            if what not in FAMILIES:
-                raise InputError("branch_order", what, f"must be one of {', '.join(FAMILIES)}")
-        if not branch_order:
-            raise InputError("branch_order", branch_order, "must name at least one family")
+        for field, order in (("branch_order", branch_order), ("periodic_order", periodic_order)):
+            for what in order:
+                if what not in FAMILIES:
+                    raise InputError(field, what, f"must be one of {', '.join(FAMILIES)}")
+            if not order:
+                raise InputError(field, order, "must name at least one family")
         self.branch_order = tuple(branch_order)
+        self.periodic_order = tuple(periodic_order)
+        self.cycle_cuts = cycle_cuts
+        self.fix_rotation = fix_rotation
         check_int("strong_branching", strong_branching, minimum=1)
         self.strong_branching = strong_branching
+        check_int("periodic_strong_branching", periodic_strong_branching, minimum=1)
+        self.periodic_strong_branching = periodic_strong_branching
         if trial_iterations is not None:
             check_int("trial_iterations", trial_iterations, minimum=1)
         self.trial_iterations = trial_iterations
@@ -340,6 +357,7 @@ class _Run:
         if best is None or root >= best.fleet:
             return
         pool = [] if self.master is None else list(self.master.flights)
+        periodic = self.inst.mode == "periodic"
         self.progress.say(f"branch-and-price from bound {root} to incumbent {best.fleet}")
         self.searching = Search(
             self.inst,
@@ -353,10 +371,11 @@ class _Run:
             columns_per_iteration=self.form.columns_per_iteration,
             per_key=self.form.per_key,
             node_limit=self.form.node_limit,
-            order=self.form.branch_order,
+            order=self.form.periodic_order if periodic else self.form.branch_order,
             clock=self.clock,
-            strong=self.form.strong_branching,
+            strong=self.form.periodic_strong_branching if periodic else self.form.strong_branching,
             trial_iterations=self.form.trial_iterations,
+            rows=periodic_rows(self.inst, cuts=self.form.cycle_cuts, rotation=self.form.fix_rotation),
         )
         self.search = self.searching.run()
         self.searching = None

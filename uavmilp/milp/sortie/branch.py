@@ -55,6 +55,12 @@ _DUAL_SIMPLEX = 1  # HiGHS's simplex_strategy for the dual simplex
 # flights home per subarea) took 31 nodes on random-6-s1-T36 where departures, arrivals, then moves
 # took 177 (docs/formulation.md); ("depart", "arrive", "move") is the aggregated-first order.
 ORDER = ("move",)
+# Periodic mode: departures per slot first. With the rotation row (.cycle) they closed grid-3x3-P24
+# in 119 nodes, where single moves first left 30 open after 125 (docs/formulation.md).
+PERIODIC_ORDER = ("depart", "move")
+# Periodic mode, departures first: the most fractional flow alone closed grid-3x3-P24 in 23.5 s, five
+# candidates in 67.4 s with about as many nodes (the trial LPs cost more than they save there).
+PERIODIC_STRONG = 1
 FAMILIES = ("depart", "arrive", "move")
 # Strong branching: the flows tried per node (their children's restricted master LPs, no pricing).
 # Five proved 10 of the 12 hardest exact-scale rows within 60 s, three 9, the most fractional flow
@@ -86,7 +92,7 @@ class BranchRow:
     """A branching constraint: the sorties using an action of ``arcs`` number ``<= rhs`` or ``>= rhs``
     (periodic mode: each counted as often as it takes one, every pass round the cycle)."""
 
-    what: str  # "depart", "arrive", "move"
+    what: str  # "depart", "arrive", "move"; at the root, "cut" or "rotation" (.cycle)
     arcs: frozenset[Arc]
     sense: str  # "<=" or ">="
     rhs: int
@@ -281,7 +287,10 @@ class _NodeOpen(Exception):
 
 
 class Search:
-    """One branch-and-price search (its state, so an interrupt can return what it has)."""
+    """One branch-and-price search (its state, so an interrupt can return what it has).
+
+    ``rows`` are the root's, kept by every node: rows that some optimal schedule satisfies (the
+    periodic rows of :mod:`.cycle`), so the tree's bound is the instance's."""
 
     def __init__(
         self,
@@ -301,6 +310,7 @@ class Search:
         clock: Clock | None = None,
         strong: int = STRONG,
         trial_iterations: int | None = TRIAL_ITERATIONS,
+        rows: tuple[BranchRow, ...] = (),
     ) -> None:
         self.order, self.strong, self.trial_iterations = order, strong, trial_iterations
         self.clock = clock
@@ -319,7 +329,7 @@ class Search:
         self.current: _Node | None = None
         self.count = 0
         self.t0 = time.perf_counter()
-        self.push((), root_bound, 0)  # from here on every unsettled node is in the heap or current
+        self.push(rows, root_bound, 0)  # from here on every unsettled node is in the heap or current
 
     @property
     def upper(self) -> int:
@@ -564,4 +574,4 @@ class Search:
             self.progress.say(f"branch-and-price: a verified schedule with {schedule.fleet} UAVs")
 
 
-__all__ = ["BranchMaster", "BranchRow", "Search", "SearchOutcome", "arcs_of"]
+__all__ = ["PERIODIC_ORDER", "PERIODIC_STRONG", "BranchMaster", "BranchRow", "Search", "SearchOutcome", "arcs_of"]

@@ -1,0 +1,141 @@
+"""The periodic search's root rows (uavmilp.milp.sortie.cycle): the cycle cuts hold for every
+verified schedule, the cuts and the rotation row together lose no fleet against every sortie, they
+raise the LP, and the search proves what the aggregated model proves."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uavmilp import solve, verify
+from uavmilp.bounds import combinatorial_bound
+from uavmilp.generate import generate
+from uavmilp.milp.highs import run
+from uavmilp.milp.params import MilpParams
+from uavmilp.milp.sortie import Sortie
+from uavmilp.milp.sortie.branch import BranchMaster, Search, arcs_of
+from uavmilp.milp.sortie.cycle import (
+    cycle_cuts,
+    moves_into,
+    periodic_rows,
+    rotation_row,
+    rotation_subarea,
+    stay_slots,
+)
+from uavmilp.milp.sortie.flight import flights_of
+from uavmilp.progress import Clock, silent
+
+from .test_sortie_branch import periodic_sorties  # the brute force over every periodic sortie
+
+
+def test_stay_slots_are_the_battery_left_after_the_cheapest_ways_there_and_home():
+    """grid-3x3-P24: E = 20, every cover 2, round trips 0 -> j -> 0 of 4, 6, 8, 6, 8, 8, 8, 8, 10
+    energy (no cheaper path through another subarea): D_j = (20 - round trip) / 2."""
+    inst = generate("grid", rows=3, cols=3, horizon=24, mode="periodic")
+    assert stay_slots(inst).tolist() == [0, 8, 7, 6, 7, 6, 6, 6, 6, 5]
+
+
+def test_cycle_cuts_ask_whole_stays_where_d_does_not_divide_the_period():
+    """P = 24: 24 / 7 and 24 / 5 are fractions, so subareas 2, 4 (D = 7) need 4 moves in per cycle
+    and subarea 9 (D = 5) needs 5; D = 8 and D = 6 divide 24 and get no row."""
+    inst = generate("grid", rows=3, cols=3, horizon=24, mode="periodic")
+    cuts = cycle_cuts(inst)
+    got = {next(iter(r.arcs))[2]: r.rhs for r in cuts}
+    assert got == {2: 4, 4: 4, 9: 5}
+    assert all(r.sense == ">=" and r.what == "cut" for r in cuts)
+    assert cuts[0].arcs == moves_into(inst, 2, range(24)) and len(cuts[0].arcs) == 24 * 9
+    rot = rotation_row(inst)
+    assert rot is not None and rot.arcs == moves_into(inst, 9, range(1)) and rot.rhs == 1
+    assert periodic_rows(inst) == (*cuts, rot)
+    assert periodic_rows(inst, cuts=False, rotation=False) == ()
+    assert periodic_rows(generate("grid", rows=3, cols=3, horizon=24)) == ()  # horizon mode: none
+
+
+@pytest.mark.parametrize(
+    "inst",
+    [
+        generate("grid", rows=3, cols=3, horizon=24, mode="periodic"),
+        generate("random", n=5, seed=3, horizon=17, mode="periodic"),
+        generate("line", n=4, horizon=11, mode="periodic"),
+    ],
+    ids=lambda i: i.name,
+)
+@pytest.mark.parametrize("method", ["spares", "cle", "cycles-opt"])
+def test_every_verified_schedule_meets_the_cycle_cuts(inst, method):
+    """Moves into j per cycle, counted from a verified schedule's sorties: at least the cut's."""
+    r = solve(inst, method)
+    if r.schedule is None:
+        pytest.skip(f"{method} gives no schedule here")
+    assert verify(inst, r.schedule).ok
+    arcs = [a for f in flights_of(r.schedule) for a in arcs_of(f, inst.horizon)]
+    for cut in cycle_cuts(inst):
+        assert sum(1 for a in arcs if a in cut.arcs) >= cut.rhs
+
+
+def _mip_over_every_sortie(inst, rows) -> int:
+    """The least fleet over every sortie, with ``rows`` (no artificials), by HiGHS's MIP (F is a
+    maximum of integer busy counts, so integral at the optimum)."""
+    master = BranchMaster(inst, 1, 4)
+    master.add(periodic_sorties(inst))
+    master.set_rows(rows, 1.0)
+    master.fix_artificials(True)
+    h = master.h
+    cols = np.array(master.flight_cols, dtype=np.int32)
+    h.changeColsIntegrality(len(cols), cols, np.ones(len(cols), dtype=np.uint8))
+    assert run(h, Clock(120.0))
+    return round(h.getInfo().objective_function_value)
+
+
+def test_the_cuts_and_the_rotation_row_lose_no_fleet_and_raise_the_lp():
+    """random-3-s2-P8 (D = 7, 6, 6; every subarea gets a cut): over all 5,184 sorties the least fleet
+    is 6 with or without the rows, and the root LP rises from 4.905 to 5.344 with them."""
+    inst = generate("random", n=3, seed=2, horizon=8, mode="periodic")
+    rows = periodic_rows(inst)
+    assert len(rows) == 4
+    assert _mip_over_every_sortie(inst, ()) == _mip_over_every_sortie(inst, rows) == 6
+    warm = solve(inst, "spares").schedule
+    plain = Search(inst, [], warm, 5, math.inf, silent()).node_lp(())[0]
+    cut = Search(inst, [], warm, 5, math.inf, silent(), rows=rows).node_lp(rows)[0]
+    assert plain == pytest.approx(103 / 21) and cut == pytest.approx(5.34375)
+
+
+def test_a_periodic_search_without_the_rows_or_with_them_proves_the_same_optimum():
+    """random-3-s2-P8: the search proves 6 with the default root rows and order, and with neither;
+    the aggregated model's MIP agrees (tests/milp/test_sortie_branch.py)."""
+    inst = generate("random", n=3, seed=2, horizon=8, mode="periodic")
+    warm = solve(inst, "spares").schedule
+    for kw in ({}, {"cycle_cuts": False, "fix_rotation": False, "periodic_order": ("move",)}):
+        out = Sortie(threads=1, **kw).solve(
+            inst, fleet_bound=combinatorial_bound(inst) or 1, warm=warm, time_limit_s=60, progress=silent()
+        )
+        assert out.tree_closed and out.bound == 6 and out.schedule is not None and out.schedule.fleet == 6
+        assert verify(inst, out.schedule).ok
+
+
+def test_periodic_search_options_are_checked():
+    from uavmilp.errors import InputError
+
+    with pytest.raises(InputError, match="periodic_order"):
+        Sortie(periodic_order=("stay",))
+    with pytest.raises(InputError, match="periodic_order"):
+        Sortie(periodic_order=())
+    with pytest.raises(InputError, match="periodic_strong_branching"):
+        Sortie(periodic_strong_branching=0)
+
+
+@pytest.mark.slow
+def test_grid_3x3_p24_is_proven_at_16():
+    """Open at [15, 16] before the root rows: the sortie model alone closes its tree at 16."""
+    inst = generate("grid", rows=3, cols=3, horizon=24, mode="periodic")
+    r = solve(inst, "milp", MilpParams(formulation="sortie", force=True, threads=1, time_limit_s=300))
+    assert (r.status.value, r.uavs, r.bound) == ("optimal", 16, 16)
+
+
+def test_the_rotation_subarea_is_one_with_a_cut_and_never_one_that_needs_a_move_every_slot():
+    """line-8: D = 8, 7, ..., 1. At P = 24 the subareas with a cut are 2 (D = 7) and 4 (D = 5): j* = 4,
+    not subarea 8, whose D = 1 needs a move in every slot. At P = 840 every D divides P: the shortest
+    stays with D >= 2, subarea 7."""
+    assert rotation_subarea(generate("line", n=8, horizon=24, mode="periodic")) == 4
+    assert rotation_subarea(generate("line", n=8, horizon=840, mode="periodic")) == 7
