@@ -25,8 +25,9 @@ with its branch-and-price (``root``, ``b&p``); ``ratio`` is then the b&p seconds
 The aggregated model's periodic rows are measured by ``exact_scale.py --periodic`` itself.
 
 ``--strong 1,3,5``: instead, the sortie model with its branch-and-price once per value of
-``Sortie(strong_branching=K)`` (1: the most fractional flow alone; docs/formulation.md, "Strong
-branching"), on the rows where the root leaves a gap: status, interval, nodes and seconds per K.
+``Sortie(strong_branching=K)``, in periodic mode ``periodic_strong_branching=K`` (1: the most
+fractional flow alone; docs/formulation.md, "Strong branching"), on the rows where the root
+leaves a gap: status, interval, nodes and seconds per K.
 """
 
 from __future__ import annotations
@@ -58,9 +59,10 @@ def sortie_run(
     inst: SlottedInstance, warm, branch: bool, time_limit_s: float, order=None, strong: int | None = None
 ) -> dict:
     t0 = time.perf_counter()
-    kw: dict = {} if order is None else {"branch_order": order}
+    periodic = inst.mode == "periodic"
+    kw: dict = {} if order is None else {"periodic_order" if periodic else "branch_order": order}
     if strong is not None:
-        kw["strong_branching"] = strong
+        kw["periodic_strong_branching" if periodic else "strong_branching"] = strong
     out = Sortie(branch=branch, threads=1, **kw).solve(
         inst, fleet_bound=combinatorial_bound(inst) or 1, warm=warm, time_limit_s=time_limit_s, progress=silent()
     )
