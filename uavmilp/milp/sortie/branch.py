@@ -55,8 +55,8 @@ _DUAL_SIMPLEX = 1  # HiGHS's simplex_strategy for the dual simplex
 # flights home per subarea) took 31 nodes on random-6-s1-T36 where departures, arrivals, then moves
 # took 177 (docs/formulation.md); ("depart", "arrive", "move") is the aggregated-first order.
 ORDER = ("move",)
-# Periodic mode: departures per slot first. With the rotation row (.cycle) they closed grid-3x3-P24
-# in 119 nodes, where single moves first left 30 open after 125 (docs/formulation.md).
+# Periodic mode: departures per slot first. With the root rows (.cycle) they closed grid-3x3-P24 in
+# 105 nodes, where single moves first left 5 open after 193 (docs/formulation.md).
 PERIODIC_ORDER = ("depart", "move")
 # Periodic mode, departures first: the most fractional flow alone closed grid-3x3-P24 in 23.5 s, five
 # candidates in 67.4 s with about as many nodes (the trial LPs cost more than they save there).
@@ -289,8 +289,9 @@ class _NodeOpen(Exception):
 class Search:
     """One branch-and-price search (its state, so an interrupt can return what it has).
 
-    ``rows`` are the root's, kept by every node: rows that some optimal schedule satisfies (the
-    periodic rows of :mod:`.cycle`), so the tree's bound is the instance's."""
+    ``rows`` are the root's, kept by every node: rows that, for every schedule, a schedule with
+    the same fleet satisfies (the periodic rows of :mod:`.cycle`), so the tree's bound is the
+    instance's."""
 
     def __init__(
         self,
