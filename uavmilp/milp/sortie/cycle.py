@@ -26,15 +26,14 @@ import numpy as np
 from ...energy import slots_upper
 from ...instance import SlottedInstance
 from .branch import BranchRow
+from .flight import cheapest_moves
 
 
 def stay_slots(instance: SlottedInstance) -> np.ndarray:
     """D_j (index j = 1..N, 0 unused): at least as many slots as any stay at j can cover, or 0
     where cover costs no energy (no limit; such a subarea gets no row)."""
     n, e = instance.subareas, float(instance.battery)
-    d = np.asarray(instance.move, dtype=float).copy()
-    for k in range(n + 1):  # the cheapest energy between any two locations, through any others
-        d = np.minimum(d, d[:, k : k + 1] + d[k : k + 1, :])
+    d = cheapest_moves(instance)
     out = np.zeros(n + 1, dtype=np.int64)
     for j in range(1, n + 1):
         c = float(instance.cover[j])

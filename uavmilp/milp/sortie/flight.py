@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ...instance import SlottedInstance
 from ...schedule import COVER, MOVE, Schedule
 
@@ -44,6 +46,15 @@ class Flight:
 def period_of(instance: SlottedInstance) -> int | None:
     """P in periodic mode (rows and branching arcs are the cycle's, slots taken mod P), else None."""
     return instance.horizon if instance.mode == "periodic" else None
+
+
+def cheapest_moves(instance: SlottedInstance) -> np.ndarray:
+    """(N+1, N+1): the least energy from each location to each other, through any others (station
+    included): a lower bound on every way between them."""
+    d = np.asarray(instance.move, dtype=float).copy()
+    for k in range(instance.subareas + 1):
+        d = np.minimum(d, d[:, k : k + 1] + d[k : k + 1, :])
+    return d
 
 
 def cover_slots(instance: SlottedInstance) -> range:
@@ -119,4 +130,4 @@ def flight_energy_left(instance: SlottedInstance, flight: Flight) -> float:
     return b
 
 
-__all__ = ["Action", "Flight", "busy_slots", "cover_slots", "flight_energy_left", "flights_of"]
+__all__ = ["Action", "Flight", "busy_slots", "cheapest_moves", "cover_slots", "flight_energy_left", "flights_of"]

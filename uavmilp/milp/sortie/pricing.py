@@ -12,7 +12,7 @@ from ...bounds import sortie_cover_cap
 from ...energy import slots_upper, tolerance
 from ...instance import SlottedInstance
 from ...schedule import COVER, MOVE
-from .flight import Action, Flight, period_of
+from .flight import Action, Flight, cheapest_moves, period_of
 
 RC_TOL = 1e-9  # a column prices out below -RC_TOL (reduced costs are O(1): the objective is a UAV count)
 _PRUNE_SLACK = 1e-9  # relative: a label is dropped only when even the cheapest way home misses by this much more
@@ -100,11 +100,7 @@ class Pricer:
         self.eps = tolerance(instance.battery)
         self.cover = np.asarray(instance.cover, dtype=float)
         self.move = np.asarray(instance.move, dtype=float)
-        # Least energy home from each location (a lower bound: paths through the station included).
-        d = self.move.copy()
-        for k in range(self.n + 1):
-            d = np.minimum(d, d[:, k : k + 1] + d[k : k + 1, :])
-        self.home = d[:, 0]
+        self.home = cheapest_moves(instance)[:, 0]  # least energy home from each location (a lower bound)
         self.floor = -self.eps
         self.prune = -self.eps - _PRUNE_SLACK * self.full
         # Energy of each (label location, destination 1..N) step: a move, the diagonal a cover.
