@@ -2,6 +2,7 @@
 
     python benchmarks/exact_scale.py [--time-limit 60] [--big-time-limit 600] [--plain-big-time-limit S]
         [--jobs 2] [--only line] [--names line-6-T36,...] [--threads 1,2,2x] [--no-plain] [--periodic]
+        [--formulation sortie]
 
 Instances are `uavmilp generate` families with their default (integer) energies:
 line n = 4..8, grid 3x3 and 4x4, random n = 6..10 with seeds 1..3, each at
@@ -191,7 +192,12 @@ def _decode(inst: SlottedInstance, arcs: np.ndarray, x: np.ndarray) -> Schedule:
 
 
 def run_one(
-    inst: SlottedInstance, time_limit: float, plain_limit: float, threads: tuple[str, ...], plain: bool
+    inst: SlottedInstance,
+    time_limit: float,
+    plain_limit: float,
+    threads: tuple[str, ...],
+    plain: bool,
+    formulation: str = "aggregated",
 ) -> dict:
     row = {
         "instance": inst.name,
@@ -206,7 +212,8 @@ def run_one(
         t0 = time.perf_counter()
         # "2x": two cores without the sortie racer (the portfolio of HiGHS and SCIP alone)
         cores, racer = int(n.rstrip("x")), not n.endswith("x")
-        r = solve(inst, "milp", MilpParams(time_limit_s=time_limit, threads=cores, sortie_racer=racer))
+        params = MilpParams(time_limit_s=time_limit, threads=cores, sortie_racer=racer, formulation=formulation)
+        r = solve(inst, "milp", params)
         steps = getattr(r.stats, "descent", ())
         row |= {
             f"uavmilp{tag}": str(r.status),
@@ -241,6 +248,12 @@ def main() -> None:
     )
     ap.add_argument("--no-plain", action="store_true", help="skip the plain reference model")
     ap.add_argument("--periodic", action="store_true", help="the families in periodic mode, P = 24 and 36")
+    ap.add_argument(
+        "--formulation",
+        default="aggregated",
+        help="uavmilp's formulation (default aggregated, the CLI's); sortie: its branch-and-price alone, "
+        "one worker per core",
+    )
     args = ap.parse_args()
     names = None if args.names is None else set(args.names.split(","))
     todo = instances(args.only, args.periodic, names)
@@ -256,7 +269,8 @@ def main() -> None:
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         rows = []
         many = len(todo)
-        for row in pool.map(run_one, todo, limits, plain_limits, [threads] * many, [plain] * many):
+        forms = [args.formulation] * many
+        for row in pool.map(run_one, todo, limits, plain_limits, [threads] * many, [plain] * many, forms):
             rows.append(row)
             said = "; ".join(
                 f"uavmilp{t} {row['uavmilp' + t]} {row['uavs' + t]} [{row['bound' + t]}] {row['uavmilp' + t + '_s']} s"

@@ -190,11 +190,12 @@ def test_random_tiny_instances(inst):
 
 def test_warm_start_survives_the_lp_cut():
     # The LP bound (16) tightens the cut above the combinatorial bound; HiGHS
-    # must still hold the warm start (17 UAVs) as its incumbent afterwards.
+    # must still hold the warm start (17 UAVs) as its incumbent afterwards. Without the sortie
+    # racer: in periodic mode it would take the run, and the aggregated model would not be built.
     from pathlib import Path
 
     inst = read_instance(Path(__file__).parent.parent.parent / "instances" / "bench" / "grid-3x3-P20.json")
-    r = solve_milp(inst, MilpParams(time_limit_s=8.0))
+    r = solve_milp(inst, MilpParams(time_limit_s=8.0, sortie_racer=False))
     assert r.stats.lp_bound == 16 and r.verified and r.stats.warm_start_accepted
     assert "no solution" not in r.message
     assert r.uavs is not None and r.uavs <= 17
@@ -291,12 +292,14 @@ def test_when_the_exact_network_does_not_fit_the_sortie_model_runs_at_exact_ener
     p_exact = solve_milp(periodic, MilpParams(force=True))
     p_arcs = build_network(periodic).arcs // 2
     p_limit = p_arcs * BYTES_PER_ARC / 1e9
-    p = solve_milp(periodic, MilpParams(force=True, memory_limit_gb=p_limit))
+    # Without the racer: with it, periodic mode hands the run to the sortie model before any build.
+    p = solve_milp(periodic, MilpParams(force=True, memory_limit_gb=p_limit, sortie_racer=False))
     assert p.stats.formulation == "sortie" and any("the sortie model ran instead" in n for n in p.stats.notes)
     assert p.verified and p.uavs >= p_exact.uavs and p.bound <= p_exact.uavs
 
     monkeypatch.setattr(Sortie, "unsupported", lambda self, instance, params=None: "refused for this test")
-    p = solve_milp(periodic, MilpParams(force=True, memory_limit_gb=p_limit))
+    # Without the racer: with it, periodic mode hands the run to the sortie model before any build.
+    p = solve_milp(periodic, MilpParams(force=True, memory_limit_gb=p_limit, sortie_racer=False))
     step = choose_resolution(periodic, p_arcs)
     assert step is not None and step in [0.7 / 2**k for k in range(7)]
     assert p.stats.resolution_auto and p.stats.resolution == pytest.approx(step)

@@ -157,6 +157,46 @@ def test_a_node_change_solves_by_the_dual_simplex_and_new_columns_by_the_primal(
     assert strategy() == 1
 
 
+def test_a_saved_basis_is_restored_after_the_master_grew_and_is_optimal_again():
+    """Columns and a branching row added after the save: the restored basis takes them as
+    nonbasic at 0 and basic, and is optimal for the old rows (no simplex iteration)."""
+    inst = _gap()
+    flights = all_sorties(inst)
+    master = BranchMaster(inst, 1, 4)
+    master.add(flights[::3])
+    master.set_rows((), 1.0)
+    value = _lp(master)
+    saved = master.save_basis()
+    assert len(saved.cols) == master.h.getNumCol() and len(saved.rows) == master.h.getNumRow()
+    x = np.asarray(master.h.getSolution().col_value)
+    support = [f for f, v in zip(master.flights, x[master.flight_cols]) if v > 1e-6]
+    d = support[0].depart
+    row = BranchRow("depart", frozenset((d, 0, j) for j in range(1, inst.subareas + 1)), "<=", 0)
+    master.set_rows((row,), 1e4)
+    assert _lp(master) > value + 1e-7  # the row moved the basis
+    master.add(flights[1::3])  # more columns, none of them in the saved basis
+    master.set_rows((), 1.0)
+    master.restore_basis(saved)
+    assert master.h.getBasis().valid
+    master.h.changeColsBounds(  # the new columns out, so the old basis is optimal again
+        len(master.flights) - len(flights[::3]),
+        np.array(master.flight_cols[len(flights[::3]) :], dtype=np.int32),
+        np.zeros(len(master.flights) - len(flights[::3])),
+        np.zeros(len(master.flights) - len(flights[::3])),
+    )
+    assert _lp(master) == pytest.approx(value, abs=1e-9)
+    assert master.h.getInfo().simplex_iteration_count == 0  # HiGHS counts per run
+
+
+def test_every_child_starts_from_its_parents_basis():
+    search = _search(_gap(), node_limit=1)
+    search.run()
+    assert len(search.heap) == 2
+    starts = {id(n.start) for n in search.heap}
+    assert len(starts) == 1 and search.heap[0].start is not None
+    assert len(search.heap[0].start.rows) <= search.master.h.getNumRow()
+
+
 def test_the_search_proves_the_optimum_the_root_bound_misses():
     inst = _gap()
     agg = solve(inst, "milp")
@@ -200,8 +240,11 @@ def test_a_time_limit_in_the_search_gives_feasible_and_a_bound_below_the_optimum
     assert r.status == "feasible" and r.uavs == 6 and r.bound == 5 and r.verified
 
 
-def test_an_interrupt_in_the_search_returns_the_incumbent_and_the_proven_bound(monkeypatch):
-    search = _search(_gap())
+@pytest.mark.parametrize("workers", [1, 2])
+def test_an_interrupt_in_the_search_returns_the_incumbent_and_the_proven_bound(monkeypatch, workers):
+    """The third pricing run raises KeyboardInterrupt (with two workers, in whichever prices third):
+    every worker ends, and the outcome keeps the incumbent and the root's bound."""
+    search = _search(_gap(), workers=workers)
     calls = [0]
     original = Pricer.run
 
@@ -507,17 +550,22 @@ def test_the_sortie_racer_runs_beside_a_two_core_search_and_the_answer_is_proven
         assert not any("raced beside" in n for n in alone.stats.notes)
 
 
-def test_the_sortie_racer_runs_beside_a_periodic_search_and_the_answer_is_proven():
-    """random-3-s2-P8 (optimum 6, the sortie root bound 5): in periodic mode too the sortie model
-    races beside a two-core search; the answer is the proven optimum with a verified cyclic schedule."""
+def test_in_periodic_mode_the_sortie_search_takes_every_core_instead_of_racing():
+    """random-3-s2-P8 (optimum 6, the sortie root bound 5): where the sortie model would race beside a
+    two-core periodic search, its branch-and-price runs on both cores instead, and the descent does
+    not run; the answer is the proven optimum with a verified cyclic schedule."""
     inst = _periodic_gap()
-    raced = solve(inst, "milp", MilpParams(threads=2, force=True, time_limit_s=30))
-    assert raced.status.value == "optimal" and raced.uavs == 6 and raced.bound == 6 and raced.verified
-    assert raced.schedule is not None and raced.schedule.mode == "periodic"
-    assert raced.stats is not None and any("the sortie model raced beside" in n for n in raced.stats.notes)
+    handed = solve(inst, "milp", MilpParams(threads=2, force=True, time_limit_s=30))
+    assert handed.status.value == "optimal" and handed.uavs == 6 and handed.bound == 6 and handed.verified
+    assert handed.schedule is not None and handed.schedule.mode == "periodic"
+    stats = handed.stats
+    assert stats is not None and stats.formulation == "aggregated" and stats.search == "branch-and-price"
+    assert any("ran on 2 cores instead of racing" in n for n in stats.notes)
+    assert [(s.fleet, s.outcome, s.engine) for s in stats.descent] == [(5, "infeasible", "branch-and-price")]
+    assert str(handed.bound_source) == "descent"
     alone = solve(inst, "milp", MilpParams(threads=2, force=True, time_limit_s=30, sortie_racer=False))
-    assert alone.uavs == 6 and alone.stats is not None
-    assert not any("raced beside" in n for n in alone.stats.notes)
+    assert alone.uavs == 6 and alone.stats is not None and alone.stats.search != "branch-and-price"
+    assert not any("instead of racing" in n or "raced beside" in n for n in alone.stats.notes)
 
 
 def test_the_racers_answer_combines_the_better_schedule_and_the_larger_bound():
@@ -550,3 +598,31 @@ def test_the_racers_answer_combines_the_better_schedule_and_the_larger_bound():
     assert out.schedule is six and out.from_model and (out.bound, out.bound_source) == (6, BoundSource.DESCENT)
     assert out.termination == Termination.OPTIMAL and out.stats is not None and out.stats.descent == (step,)
     assert any("the sortie racer proved it first" in n for n in out.stats.notes)
+
+
+# --------------------------------------------------------------------------- several workers
+
+
+@pytest.mark.parametrize("make", [_gap, _periodic_gap])
+def test_two_workers_share_the_tree_and_prove_the_same_optimum(make):
+    """random-3-s1-T14 and random-3-s2-P8 (both 5 at the root, 6 optimal): two threads, each with its
+    own master, close the tree at 6, and their schedule is verified."""
+    inst = make()
+    search = _search(inst, workers=2)
+    got = search.run()
+    assert got.closed and got.bound == 6 and got.schedule.fleet == 6 and verify(inst, got.schedule).ok
+    assert len(search.workers) == 2 and search.workers[1].master is not search.workers[0].master
+    assert got.nodes >= 3 and got.open_nodes == 0
+
+
+def test_a_node_limit_holds_across_workers():
+    got = _search(_gap(), workers=2, node_limit=2).run()
+    assert got.nodes <= 3 and not got.closed and got.bound == 5  # a worker may be mid-node at the limit
+
+
+def test_workers_must_be_a_positive_count():
+    from uavmilp.errors import InputError
+
+    inst = _gap()
+    with pytest.raises(InputError, match="workers"):
+        Sortie().solve(inst, fleet_bound=1, warm=_warm(inst), time_limit_s=5, progress=silent(), workers=0)

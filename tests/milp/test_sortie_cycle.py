@@ -123,6 +123,30 @@ def test_periodic_search_options_are_checked():
         Sortie(periodic_order=())
     with pytest.raises(InputError, match="periodic_strong_branching"):
         Sortie(periodic_strong_branching=0)
+    with pytest.raises(InputError, match="periodic_branch_mip_share"):
+        Sortie(periodic_branch_mip_share=1.5)
+    with pytest.raises(InputError, match="branch_mip_share"):
+        Sortie(branch_mip_share=-0.1)
+
+
+@pytest.mark.parametrize(("mode", "horizon", "seed", "share"), [("periodic", 8, 2, 0.05), ("horizon", 14, 1, 0.5)])
+def test_the_root_mip_gets_its_modes_share_of_the_time_left(monkeypatch, mode, horizon, seed, share):
+    """Periodic mode: 5 % of the time left for the root's restricted master MIP, horizon mode half
+    (random-3-s2-P8 and random-3-s1-T14: both have a gap of one at the root)."""
+    import uavmilp.milp.sortie as sortie
+
+    got: list[float] = []
+    original = sortie.solve_mip
+
+    def spy(h, clock, *a, **kw):
+        got.append(clock.limit_s)
+        return original(h, clock, *a, **kw)
+
+    monkeypatch.setattr(sortie, "solve_mip", spy)
+    inst = generate("random", n=3, seed=seed, horizon=horizon, mode=mode)
+    warm = solve(inst, "spares").schedule
+    Sortie(threads=1, node_limit=1).solve(inst, fleet_bound=1, warm=warm, time_limit_s=100.0, progress=silent())
+    assert got and 0.9 * 100.0 * share <= got[0] <= 100.0 * share
 
 
 @pytest.mark.slow

@@ -187,4 +187,5 @@ class OwnSearch(Protocol):
         time_limit_s: float | None,
         progress: Progress,
         clock: Clock | None = None,
+        workers: int = 1,
     ) -> Any: ...

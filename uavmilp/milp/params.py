@@ -64,8 +64,9 @@ class MilpParams:
         Race the sortie model's branch-and-price beside the aggregated
         model's search, on a core of its own (the descent's portfolio gets
         one fewer), when the run has two cores or more and the search starts
-        with a gap (horizon or periodic mode): the first proof ends both (docs/bounds.md,
-        "The portfolio").
+        with a gap: the first proof ends both (docs/bounds.md, "The portfolio"). In periodic
+        mode its branch-and-price takes every core instead, one worker each, and the descent
+        does not run. False: the aggregated search alone.
     formulation
         A name in ``uavmilp.milp.FORMULATIONS``: ``aggregated`` (the
         symmetry-free flow, default) or ``paper`` (the paper's x/y/z model).
@@ -179,7 +180,8 @@ class MilpParams:
         metadata=_opt(
             "--no-sortie-racer",
             "do not race the sortie model's branch-and-price beside the aggregated search (by default it "
-            "runs in a thread of its own where the run has two cores or more and the search starts with a gap)",
+            "runs in a thread of its own where the run has two cores or more and the search starts with a gap; "
+            "in periodic mode it takes every core instead of racing)",
             negate=True,
         ),
     )

@@ -139,6 +139,9 @@ def run_milp(
             return _two_sided(run, spec, params.resolution, stats)
         if isinstance(formulation, OwnSearch):
             return _own_search(run, formulation, spec, stats)
+        sortie = _side_sortie(run, bound)
+        if sortie is not None and instance.mode == "periodic":
+            return _periodic_handoff(run, sortie, spec, bound, COMBINATORIAL, stats)
         built = _build(run, spec, stats)
         if isinstance(built, MilpOutcome):
             if built.termination == Termination.TOO_LARGE and params.auto_resolution and formulation.energy_grid:
@@ -163,8 +166,17 @@ def _too_large(run: _Run, spec: BuildSpec, stats: MilpStats, too_large: MilpOutc
     return _coarsened(run, spec, stats, too_large)
 
 
-def _own_search(run: _Run, formulation: OwnSearch, spec: BuildSpec, stats: MilpStats) -> MilpOutcome:
-    """A formulation that runs its own search (column generation): its bound and its schedule."""
+def _own_search(
+    run: _Run,
+    formulation: OwnSearch,
+    spec: BuildSpec,
+    stats: MilpStats,
+    workers: int | None = None,
+    source: BoundSource = BoundSource.COMBINATORIAL,
+) -> MilpOutcome:
+    """A formulation that runs its own search (column generation): its bound and its schedule.
+    ``workers``: threads for its branch-and-price (None: every core the run may use); ``source``:
+    where ``spec.fleet_bound`` came from."""
     left = run.clock.left()
     warm = None if run.warm is None else run.warm.schedule
     with run.progress.phase(formulation.name, "column generation over sorties at exact energies"):
@@ -175,22 +187,11 @@ def _own_search(run: _Run, formulation: OwnSearch, spec: BuildSpec, stats: MilpS
             time_limit_s=None if math.isinf(left) else left,
             progress=run.progress,
             clock=run.clock,
+            workers=racers(run.params) if workers is None else workers,
         )
     if out.interrupted:
         run.clock.interrupt()
-    bound, source = spec.fleet_bound, BoundSource.COMBINATORIAL
-    steps: tuple[ProofStep, ...] = ()
-    if out.bound is not None and out.bound > bound and run.trusted:
-        bound, source = out.bound, BoundSource.SORTIE_LP
-        if out.tree_closed and out.search_fleet is not None and out.bound >= out.search_fleet:
-            # The closed branch-and-price tree is a proof that one UAV fewer than its incumbent is not
-            # enough, as a descent step is (uavmilp.milp.sortie.branch).
-            source = BoundSource.DESCENT
-            steps = (
-                ProofStep(
-                    out.search_fleet - 1, "infeasible", "branch-and-price", "sortie", out.nodes, out.branch_s or None
-                ),
-            )
+    bound, source, steps = _own_bound(run, out, spec.fleet_bound, source)
     what = f"{out.columns} sorties, {out.iterations} iterations, pricing {'closed' if out.closed else 'open'}"
     if out.nodes:
         tree = "closed" if out.tree_closed else f"open ({out.open_nodes} open nodes)"
@@ -221,6 +222,21 @@ def _own_search(run: _Run, formulation: OwnSearch, spec: BuildSpec, stats: MilpS
     if schedule is None:
         return _keep_warm(run.warm, bound, source, term, out.message, stats)
     return MilpOutcome(schedule, True, bound, source, term, None, "", stats)
+
+
+def _own_bound(run: _Run, out: Any, bound: int, source: BoundSource) -> tuple[int, BoundSource, tuple[ProofStep, ...]]:
+    """The bound of an own search's outcome ``out``, where it beats ``bound`` (from ``source``),
+    and the proof step of its closed tree."""
+    if out.bound is None or out.bound <= bound or not run.trusted:
+        return bound, source, ()
+    if out.tree_closed and out.search_fleet is not None and out.bound >= out.search_fleet:
+        # The closed branch-and-price tree is a proof that one UAV fewer than its incumbent is not
+        # enough, as a descent step is (uavmilp.milp.sortie.branch).
+        step = ProofStep(
+            out.search_fleet - 1, "infeasible", "branch-and-price", "sortie", out.nodes, out.branch_s or None
+        )
+        return out.bound, BoundSource.DESCENT, (step,)
+    return out.bound, BoundSource.SORTIE_LP, ()
 
 
 def _coarsened(run: _Run, spec: BuildSpec, stats: MilpStats, too_large: MilpOutcome) -> MilpOutcome:
@@ -340,6 +356,21 @@ def _solve_built(run: _Run, model: BuiltModel, spec: BuildSpec, bound: int, stat
     return _raced(run, search, spec, bound)
 
 
+def _periodic_handoff(
+    run: _Run, sortie: OwnSearch, spec: BuildSpec, bound: int, source: BoundSource, stats: MilpStats
+) -> MilpOutcome:
+    """Periodic mode, where the sortie model would race: its branch-and-price takes every core
+    instead, one worker each, and the descent does not run, so its model is not built. On the 36
+    periodic exact-scale rows with at most 9 subareas it proved every row the race proved, and one
+    more (docs/choices.md)."""
+    n = racers(run.params)
+    run.progress.say(f"periodic mode: the sortie model's branch-and-price takes the {n} cores, one worker each")
+    note = f"periodic mode: the sortie model's branch-and-price ran on {n} cores instead of racing the descent"
+    stats = dataclasses.replace(stats, notes=(*stats.notes, note))
+    side_spec = dataclasses.replace(spec, fleet_bound=bound)
+    return _own_search(dataclasses.replace(run, formulation=sortie), sortie, side_spec, stats, n, source)
+
+
 SORTIE_THREAD = "uavmilp-sortie"
 SIDE_GRACE_S = 5.0  # after the main search ends, how long the sortie racer may take to stop
 
@@ -386,12 +417,15 @@ def _raced(run: _Run, search: Callable[[_Run], MilpOutcome], spec: BuildSpec, bo
     main_params = dataclasses.replace(run.params, threads=max(1, racers(run.params) - 1))
     side_run = dataclasses.replace(run, formulation=sortie, clock=side_clock, progress=Progress(None, side_clock))
     side_spec = dataclasses.replace(spec, fleet_bound=bound)
+    # One worker: beside the descent, a second one shares the racer's core (no gain on the open
+    # periodic rows of benchmarks/exact_scale.py, docs/formulation.md).
+    side_workers = 1
     box: list[MilpOutcome] = []
     done = threading.Event()
 
     def work() -> None:
         try:
-            out = _own_search(side_run, sortie, side_spec, MilpStats(formulation=sortie.name))
+            out = _own_search(side_run, sortie, side_spec, MilpStats(formulation=sortie.name), side_workers)
             box.append(out)
             if _proven(out):
                 main_clock.cancel()

@@ -59,6 +59,11 @@ from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bou
 from .pricing import RC_TOL, Chain, OutOfTimeInPricing, Pricer, Pricing
 from .profile import time_profile_duals
 
+# Periodic mode: the root's restricted master MIP gets 5 % of the time left. At half of it, the
+# exact-scale run proved 31 of the 36 periodic rows with at most 9 subareas, at 5 % 32, none lost
+# and none slower by more than noise: the tree finds the better schedules there (docs/formulation.md).
+PERIODIC_MIP_SHARE = 0.05
+
 
 @dataclass(frozen=True)
 class SortieOutcome:
@@ -172,9 +177,12 @@ class Sortie:
     trial_iterations
         The dual simplex iterations each of those trial LPs may take (None: to optimality); its
         value after them ranks the flow and is never a bound.
-    branch_mip_share
+    branch_mip_share, periodic_branch_mip_share
         With ``branch``, the root's restricted master MIP gets at most this share of the time
-        left (the search needs the rest).
+        left (the search needs the rest), in horizon and in periodic mode.
+    parent_basis, periodic_parent_basis
+        Each node's LP starts from its parent's saved basis (else from the basis HiGHS last
+        solved), in horizon and in periodic mode.
     """
 
     name = "sortie"
@@ -200,6 +208,9 @@ class Sortie:
         branch: bool = True,
         node_limit: int | None = None,
         branch_mip_share: float = 0.5,
+        periodic_branch_mip_share: float = PERIODIC_MIP_SHARE,
+        parent_basis: bool = False,
+        periodic_parent_basis: bool = True,
         branch_order: tuple[str, ...] = ORDER,
         strong_branching: int = STRONG,
         trial_iterations: int | None = TRIAL_ITERATIONS,
@@ -224,7 +235,13 @@ class Sortie:
         self.time_profile = time_profile
         self.branch = branch
         self.node_limit = node_limit
+        shares = (("branch_mip_share", branch_mip_share), ("periodic_branch_mip_share", periodic_branch_mip_share))
+        for name, share in shares:
+            if not 0.0 <= share <= 1.0:
+                raise InputError(name, share, "must be a share of the time left, from 0 to 1")
         self.branch_mip_share = branch_mip_share
+        self.periodic_branch_mip_share = periodic_branch_mip_share
+        self.parent_basis, self.periodic_parent_basis = parent_basis, periodic_parent_basis
         for field, order in (("branch_order", branch_order), ("periodic_order", periodic_order)):
             for what in order:
                 if what not in FAMILIES:
@@ -258,6 +275,7 @@ class Sortie:
         time_limit_s: float | None,
         progress: Progress,
         clock: Clock | None = None,
+        workers: int = 1,
     ) -> SortieOutcome:
         """Generate columns until pricing closes or time runs out, then solve the restricted master as a MIP.
 
@@ -279,8 +297,12 @@ class Sortie:
             The run's clock, or None: HiGHS's runs derive theirs from it, so its interrupt (Ctrl-C)
             or :meth:`~uavmilp.progress.Clock.cancel` ends the column generation and the search
             with what they have (``time_limit_s`` still bounds the call).
+        workers
+            Threads for the branch-and-price search, each with its own master LP, sharing one
+            tree (:class:`~uavmilp.milp.sortie.branch.Search`); the root runs on one.
         """
-        run = _Run(self, instance, fleet_bound, warm, time_limit_s, progress, clock)
+        check_int("workers", workers, minimum=1)
+        run = _Run(self, instance, fleet_bound, warm, time_limit_s, progress, clock, workers)
         return run.go()
 
 
@@ -296,9 +318,11 @@ class _Run:
         time_limit_s: float | None,
         progress: Progress,
         clock: Clock | None = None,
+        workers: int = 1,
     ) -> None:
         self.form, self.inst, self.fleet_bound, self.warm, self.progress = form, instance, fleet_bound, warm, progress
         self.clock = clock
+        self.workers = workers
         self.t0 = time.perf_counter()
         self.deadline = math.inf if time_limit_s is None else self.t0 + float(time_limit_s)
         self.cg_deadline = math.inf if time_limit_s is None else self.t0 + float(time_limit_s) * (1.0 - form.mip_share)
@@ -376,6 +400,8 @@ class _Run:
             strong=self.form.periodic_strong_branching if periodic else self.form.strong_branching,
             trial_iterations=self.form.trial_iterations,
             rows=periodic_rows(self.inst, cuts=self.form.cycle_cuts, rotation=self.form.fix_rotation),
+            workers=self.workers,
+            parent_basis=self.form.periodic_parent_basis if periodic else self.form.parent_basis,
         )
         self.search = self.searching.run()
         self.searching = None
@@ -648,7 +674,8 @@ class _Run:
             # HiGHS's time_limit counts the master's earlier runs too: set it from the run time so far.
             left = max(1e-3, self.left())
             if self.branches and math.isfinite(left):
-                left *= self.form.branch_mip_share  # the rest for branch-and-price
+                periodic = self.inst.mode == "periodic"
+                left *= self.form.periodic_branch_mip_share if periodic else self.form.branch_mip_share
             clock = Clock(left) if self.clock is None else self.clock.limited(left)
             mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", h.getRunTime() + left)])
         self.mip_s += time.perf_counter() - t

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -43,7 +44,7 @@ from ...verify import verify
 from ..highs import ceil_bound, set_options, solve_mip
 from .decode import decode
 from .flight import Flight, busy_slots, flights_of, period_of
-from .master import Master, reduced_cost, time_left
+from .master import Master, SavedBasis, reduced_cost, time_left
 from .pricing import RC_TOL, OutOfTimeInPricing, Pricer
 
 Arc = tuple[int, int, int]  # (slot, src, dst); src == dst a cover, 0 the station
@@ -280,6 +281,22 @@ class _Node:
     neg_depth: int
     order: int
     rows: tuple[BranchRow, ...] = field(compare=False)
+    # The parent's basis at its LP optimum: the child's LP differs by one row's bound, so the dual
+    # simplex goes on from it (the basis last solved may be far off after a backtrack). It is the
+    # basis of the owner's master (the worker that pushed the node).
+    start: SavedBasis | None = field(compare=False, default=None)
+    owner: int = field(compare=False, default=0)
+
+
+class _Worker:
+    """One worker of the search: its own master LP (a HiGHS instance and its columns) and pricer,
+    its open nodes, the node it is solving and the saved basis its master sits at."""
+
+    def __init__(self, index: int, master: BranchMaster, pricer: Pricer) -> None:
+        self.index, self.master, self.pricer = index, master, pricer
+        self.heap: list[_Node] = []
+        self.current: _Node | None = None
+        self.loaded: SavedBasis | None = None
 
 
 class _NodeOpen(Exception):
@@ -312,6 +329,8 @@ class Search:
         strong: int = STRONG,
         trial_iterations: int | None = TRIAL_ITERATIONS,
         rows: tuple[BranchRow, ...] = (),
+        workers: int = 1,
+        parent_basis: bool = True,
     ) -> None:
         self.order, self.strong, self.trial_iterations = order, strong, trial_iterations
         self.clock = clock
@@ -319,73 +338,167 @@ class Search:
         self.incumbent = incumbent
         self.root_bound = root_bound
         self.columns_per_iteration, self.per_key, self.node_limit = columns_per_iteration, per_key, node_limit
-        self.master = BranchMaster(instance, threads, simplex_strategy)
-        self.master.clock = clock
-        self.master.add(flights_of(incumbent))
-        self.master.add(pool)
-        self.pricer = Pricer(instance)
-        self.heap: list[_Node] = []
+        self.threads, self.simplex_strategy = threads, simplex_strategy
+        self.parent_basis = parent_basis
+        self.pool = pool
+        self.n_workers = max(1, int(workers))
+        self.workers = [self._worker(0)]  # the others are made when the search runs
+        self._local = threading.local()  # which worker this thread is (the caller's: 0)
+        self.cond = threading.Condition()  # guards the heaps, the counters and the incumbent
+        self.stop = False  # a worker ran out of time or was interrupted: every worker ends
+        self.interrupted = False
         self.stuck: list[int] = []  # bounds of nodes left open because nothing more splits them
         self.nodes = 0
-        self.current: _Node | None = None
         self.count = 0
         self.t0 = time.perf_counter()
-        self.push(rows, root_bound, 0)  # from here on every unsettled node is in the heap or current
+        self.push(rows, root_bound, 0)  # from here on every unsettled node is in a heap or current
+
+    def _worker(self, index: int) -> _Worker:
+        master = BranchMaster(self.inst, self.threads, self.simplex_strategy)
+        master.clock = self.clock
+        master.add(flights_of(self.incumbent))
+        master.add(self.pool)
+        return _Worker(index, master, Pricer(self.inst))
+
+    def _me(self) -> _Worker:
+        return self.workers[getattr(self._local, "index", 0)]
+
+    # The calling thread's worker: its master, pricer, heap, node being solved and basis.
+    @property
+    def master(self) -> BranchMaster:
+        return self._me().master
+
+    @property
+    def pricer(self) -> Pricer:
+        return self._me().pricer
+
+    @property
+    def heap(self) -> list[_Node]:
+        return self._me().heap
+
+    @property
+    def current(self) -> _Node | None:
+        return self._me().current
+
+    @property
+    def loaded(self) -> SavedBasis | None:
+        return self._me().loaded
+
+    @loaded.setter
+    def loaded(self, basis: SavedBasis | None) -> None:
+        self._me().loaded = basis
 
     @property
     def upper(self) -> int:
         return self.incumbent.fleet
 
     def left(self) -> float:
-        return time_left(self.deadline, self.clock)
+        return -1.0 if self.stop else time_left(self.deadline, self.clock)
 
     def bound(self) -> int:
-        """The least bound over open nodes (the one being solved included), or the incumbent."""
-        cands = [n.bound for n in self.heap] + self.stuck
-        if self.current is not None:
-            cands.append(self.current.bound)
-        return min([self.upper, *cands])
+        """The least bound over open nodes (those being solved included), or the incumbent."""
+        with self.cond:
+            cands = [n.bound for w in self.workers for n in w.heap] + self.stuck
+            cands += [w.current.bound for w in self.workers if w.current is not None]
+            return min([self.upper, *cands])
+
+    def open_count(self) -> int:
+        with self.cond:
+            return sum(len(w.heap) + (w.current is not None) for w in self.workers) + len(self.stuck)
 
     def run(self) -> SearchOutcome:
-        interrupted = False
+        """Solve nodes until the tree closes, time runs out or the node limit is reached; with
+        ``workers`` above one, that many threads, each with its own master LP, share the tree."""
+        self.workers += [self._worker(i) for i in range(len(self.workers), self.n_workers)]
+        others = [
+            threading.Thread(target=self._loop, args=(i,), name="uavmilp-bnp", daemon=True)
+            for i in range(1, len(self.workers))
+        ]
+        for t in others:
+            t.start()
+        self._loop(0)
+        for t in others:
+            while t.is_alive():
+                try:
+                    t.join()
+                except KeyboardInterrupt:  # Ctrl-C reaches the calling thread: every worker ends
+                    self._halt(interrupted=True)
+        return self.finish(self.interrupted)
+
+    def _halt(self, interrupted: bool) -> None:
+        with self.cond:
+            self.stop = True
+            self.interrupted = self.interrupted or interrupted
+            self.cond.notify_all()
+
+    def _loop(self, index: int) -> None:
+        """One worker: its own nodes first, deepest first; when it has none, the shallowest of
+        another worker's (whose basis it cannot use); it ends when no node is left anywhere and
+        no worker is solving one that could add more."""
+        self._local.index = index
+        me = self.workers[index]
         try:
-            while self.heap:
-                if self.left() <= 0 or (self.node_limit is not None and self.nodes >= self.node_limit):
-                    break
-                # Current before the pop: an interrupt in between counts the node twice, never zero times.
-                node = self.current = self.heap[0]
-                heapq.heappop(self.heap)
+            while (node := self._next(me)) is not None:
                 if node.bound >= self.upper:
-                    self.current = None
+                    me.current = None
                     continue  # the incumbent improved past it
                 try:
                     self.solve_node(node)
                 except _NodeOpen:
-                    heapq.heappush(self.heap, node)
-                    self.current = None
-                    break
-                self.current = None
+                    with self.cond:
+                        heapq.heappush(me.heap, node)
+                        me.current = None
+                    self._halt(interrupted=False)
+                    return
+                with self.cond:
+                    me.current = None
+                    self.cond.notify_all()
                 self.progress.maybe(
-                    f"branch-and-price: {self.nodes} nodes, {len(self.heap) + len(self.stuck)} open, "
+                    f"branch-and-price: {self.nodes} nodes, {self.open_count()} open, "
                     f"bound {self.bound()}, incumbent {self.upper}",
                     every_s=2.0,
                 )
         except KeyboardInterrupt:
-            interrupted = True
-        return self.finish(interrupted)
+            self._halt(interrupted=True)  # the node being solved stays current: it counts as open
+
+    def _next(self, me: _Worker) -> _Node | None:
+        with self.cond:
+            while True:
+                if self.left() <= 0 or (self.node_limit is not None and self.nodes >= self.node_limit):
+                    return None
+                if me.heap:
+                    # Current before the pop: an interrupt in between counts the node twice, never zero times.
+                    node = me.current = me.heap[0]
+                    heapq.heappop(me.heap)
+                    return node
+                rich = [w for w in self.workers if w.heap]
+                if rich:
+                    node = min((n for w in rich for n in w.heap), key=lambda n: (n.bound, -n.neg_depth, n.order))
+                    me.current = node
+                    owner = self.workers[node.owner].heap
+                    owner.remove(node)
+                    heapq.heapify(owner)
+                    return node
+                if all(w.current is None for w in self.workers):
+                    return None  # the tree is done
+                self.cond.wait(0.05)  # another worker's node may still add children
 
     def finish(self, interrupted: bool) -> SearchOutcome:
-        """The outcome so far (the node being solved, if any, counts as open)."""
-        self.heap = [n for n in self.heap if n.bound < self.upper]
-        self.stuck = [b for b in self.stuck if b < self.upper]
-        open_nodes = len(self.heap) + len(self.stuck) + (self.current is not None)
+        """The outcome so far (the nodes being solved, if any, count as open)."""
+        with self.cond:
+            for w in self.workers:
+                w.heap = [n for n in w.heap if n.bound < self.upper]
+                heapq.heapify(w.heap)
+            self.stuck = [b for b in self.stuck if b < self.upper]
+            waiting = sum(len(w.heap) for w in self.workers)
+        open_nodes = self.open_count()
         closed = open_nodes == 0 and not interrupted
         bound = self.upper if closed else self.bound()
         if closed:
             msg = f"the branch-and-price tree closed after {self.nodes} nodes: no schedule with {self.upper - 1} UAVs"
         elif interrupted:
             msg = f"branch-and-price interrupted after {self.nodes} nodes, {open_nodes} open, bound {bound}"
-        elif self.stuck and not self.heap:
+        elif self.stuck and not waiting:
             msg = (
                 f"branch-and-price: {len(self.stuck)} nodes with integral flows but no integer master "
                 f"solution at their bound stay open after {self.nodes} nodes, bound {bound}"
@@ -404,20 +517,27 @@ class Search:
             closed=closed,
             interrupted=interrupted,
             seconds=round(time.perf_counter() - self.t0, 4),
-            columns=len(self.master.flights),
+            columns=max(len(w.master.flights) for w in self.workers),
             message=msg,
         )
 
-    def push(self, rows: tuple[BranchRow, ...], bound: int, depth: int) -> None:
-        self.count += 1
-        heapq.heappush(self.heap, _Node(bound, -depth, -self.count, rows))
+    def push(self, rows: tuple[BranchRow, ...], bound: int, depth: int, start: SavedBasis | None = None) -> None:
+        me = self._me()
+        with self.cond:
+            self.count += 1
+            heapq.heappush(me.heap, _Node(bound, -depth, -self.count, rows, start, me.index))
+            self.cond.notify_all()
 
-    def node_lp(self, rows: tuple[BranchRow, ...]) -> tuple[float, np.ndarray, bool]:
-        """Column generation under ``rows`` until pricing closes: (LP value, column values,
-        artificials in use). Raises :class:`_NodeOpen` when time runs out first."""
+    def node_lp(self, rows: tuple[BranchRow, ...], start: SavedBasis | None = None) -> tuple[float, np.ndarray, bool]:
+        """Column generation under ``rows`` until pricing closes, from the basis ``start`` if
+        given: (LP value, column values, artificials in use). Raises :class:`_NodeOpen` when
+        time runs out first."""
         master, inst = self.master, self.inst
         art = float(self.upper)
         master.set_rows(rows, art)
+        if start is not None and start is not self.loaded:
+            master.restore_basis(start)
+        self.loaded = None
         while True:
             left = self.left()
             if left <= 0:
@@ -446,14 +566,17 @@ class Search:
             return value, x, in_use
 
     def solve_node(self, node: _Node) -> None:
-        self.nodes += 1
-        value, x, in_use = self.node_lp(node.rows)
+        with self.cond:
+            self.nodes += 1
+        mine = self.parent_basis and node.owner == self._me().index
+        value, x, in_use = self.node_lp(node.rows, node.start if mine else None)
         b = ceil_bound(value)
         bound = max(node.bound, b if b is not None else node.bound)
         if bound >= self.upper:
             return  # pruned (with F <= U - 1 the node is infeasible)
         if in_use:
-            self.stuck.append(bound)  # artificials in use at cost 1e4 U: no verdict (numerically odd)
+            with self.cond:
+                self.stuck.append(bound)  # artificials in use at cost 1e4 U: no verdict (numerically odd)
             return
         node = _Node(bound, node.neg_depth, node.order, node.rows)
         xs = x[np.array(self.master.flight_cols, dtype=np.int64)] if self.master.flights else np.zeros(0)
@@ -463,14 +586,15 @@ class Search:
             self.offer(decode(self.inst, chosen))
             if self.upper <= bound:
                 return  # integral: the node's optimum is found
+        basis = self.loaded = self.master.save_basis() if self.parent_basis else None
         row = self.choose(support, node.rows)
         if row is None:
             self.node_mip(node)
             return
         lo, hi = row
         depth = -node.neg_depth + 1
-        self.push((*node.rows, lo), bound, depth)
-        self.push((*node.rows, hi), bound, depth)
+        self.push((*node.rows, lo), bound, depth, basis)
+        self.push((*node.rows, hi), bound, depth, basis)
 
     def choose(
         self, support: list[tuple[Flight, float]], rows: tuple[BranchRow, ...] = ()
@@ -520,6 +644,7 @@ class Search:
         pairs: with fewer columns than the node's LP they bound nothing."""
         master = self.master
         best, best_key = pairs[0], (-math.inf, -math.inf)
+        self.loaded = None  # the trial LPs move the basis
         try:
             for pair in pairs:
                 values = []
@@ -542,6 +667,7 @@ class Search:
         A schedule at the node's bound closes the node; otherwise it stays open."""
         master = self.master
         h = master.h
+        self.loaded = None
         cols = np.array(master.flight_cols, dtype=np.int32)
         h.changeColsIntegrality(len(cols), cols, np.ones(len(cols), dtype=np.uint8))
         master.fix_artificials(True)
@@ -564,15 +690,18 @@ class Search:
         if clock.interrupted:
             raise KeyboardInterrupt  # the node stays open (it is the current one)
         if self.upper > node.bound:
-            self.stuck.append(node.bound)
+            with self.cond:
+                self.stuck.append(node.bound)
 
     def offer(self, schedule: Schedule) -> None:
         """A decoded integer solution: the incumbent if the verifier accepts it and it is better."""
-        if schedule.fleet >= self.upper:
+        if schedule.fleet >= self.upper or not verify(self.inst, schedule).ok:
             return
-        if verify(self.inst, schedule).ok:
+        with self.cond:
+            if schedule.fleet >= self.upper:
+                return  # another worker's was as good
             self.incumbent = schedule
-            self.progress.say(f"branch-and-price: a verified schedule with {schedule.fleet} UAVs")
+        self.progress.say(f"branch-and-price: a verified schedule with {schedule.fleet} UAVs")
 
 
 __all__ = ["PERIODIC_ORDER", "PERIODIC_STRONG", "BranchMaster", "BranchRow", "Search", "SearchOutcome", "arcs_of"]

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ...instance import SlottedInstance
 from ...progress import Clock
 from ...result import Termination
-from ..highs import new_highs, run, set_options, termination_of
+from ..highs import _highspy, new_highs, run, set_options, termination_of
 from .flight import Action, Flight, busy_slots, cover_slots, period_of
 
 _NO_LIMIT = 2**31 - 1  # HiGHS's default simplex_iteration_limit
@@ -140,11 +142,36 @@ class Master:
             set_options(self.h, [("simplex_iteration_limit", _NO_LIMIT)])
         return None if got is None else got[0]
 
+    def save_basis(self) -> SavedBasis:
+        """HiGHS's current basis (to warm-start a later solve with :meth:`restore_basis`)."""
+        b = self.h.getBasis()
+        return SavedBasis(tuple(b.col_status), tuple(b.row_status))
+
+    def restore_basis(self, saved: SavedBasis) -> None:
+        """Load a basis saved earlier. The master has only grown since: the columns added
+        after it are nonbasic at their lower bound 0 and the rows added after it basic, so
+        the basis keeps its rank and stays dual feasible wherever it was."""
+        hs = _highspy()
+        h = self.h
+        b = hs.HighsBasis()
+        b.col_status = [*saved.cols, *[hs.HighsBasisStatus.kLower] * (int(h.getNumCol()) - len(saved.cols))]
+        b.row_status = [*saved.rows, *[hs.HighsBasisStatus.kBasic] * (int(h.getNumRow()) - len(saved.rows))]
+        b.valid, b.alien = True, False
+        h.setBasis(b)
+
     def artificial_in_use(self) -> bool:
         if not self.artificial:
             return False
         x = np.asarray(self.h.getSolution().col_value)
         return bool(x[self.artificial].max() > 1e-9)
+
+
+@dataclass(frozen=True)
+class SavedBasis:
+    """The master's simplex basis at some point: HiGHS's status of each column and row."""
+
+    cols: tuple[Any, ...]
+    rows: tuple[Any, ...]
 
 
 def time_left(deadline: float, clock: Clock | None) -> float:
