@@ -163,3 +163,23 @@ def test_the_rotation_subarea_is_one_with_a_cut_and_never_one_that_needs_a_move_
     stays with D >= 2, subarea 7."""
     assert rotation_subarea(generate("line", n=8, horizon=24, mode="periodic")) == 4
     assert rotation_subarea(generate("line", n=8, horizon=840, mode="periodic")) == 7
+
+
+def test_only_the_periodic_search_starts_nodes_from_their_parents_basis(monkeypatch):
+    """random-3-s2-P8 and random-3-s1-T14 (a gap of one at the root): the periodic search restores
+    each node's parent basis, the horizon search keeps the basis HiGHS last solved."""
+    import uavmilp.milp.sortie as sortie
+
+    seen: list[bool] = []
+
+    class Spy(sortie.Search):
+        def __init__(self, *a, **kw):
+            seen.append(kw["parent_basis"])
+            super().__init__(*a, **kw)
+
+    monkeypatch.setattr(sortie, "Search", Spy)
+    for mode, horizon, seed in (("periodic", 8, 2), ("horizon", 14, 1)):
+        inst = generate("random", n=3, seed=seed, horizon=horizon, mode=mode)
+        warm = solve(inst, "spares").schedule
+        Sortie(threads=1, node_limit=1).solve(inst, fleet_bound=1, warm=warm, time_limit_s=30, progress=silent())
+    assert seen == [True, False]
