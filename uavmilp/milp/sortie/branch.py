@@ -471,13 +471,12 @@ class Search:
                     node = me.current = me.heap[0]
                     heapq.heappop(me.heap)
                     return node
-                rich = [w for w in self.workers if w.heap]
-                if rich:
-                    node = min((n for w in rich for n in w.heap), key=lambda n: (n.bound, -n.neg_depth, n.order))
+                held = [(n, w) for w in self.workers for n in w.heap]
+                if held:
+                    node, holder = min(held, key=lambda nw: (nw[0].bound, -nw[0].neg_depth, nw[0].order))
                     me.current = node
-                    owner = self.workers[node.owner].heap
-                    owner.remove(node)
-                    heapq.heapify(owner)
+                    holder.heap.remove(node)
+                    heapq.heapify(holder.heap)
                     return node
                 if all(w.current is None for w in self.workers):
                     return None  # the tree is done
