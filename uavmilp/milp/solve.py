@@ -141,7 +141,7 @@ def run_milp(
             return _own_search(run, formulation, spec, stats)
         sortie = _side_sortie(run, bound)
         if sortie is not None and instance.mode == "periodic":
-            return _periodic_handoff(run, sortie, spec, bound, COMBINATORIAL, stats)
+            return _periodic_handoff(run, sortie, spec, stats)
         built = _build(run, spec, stats)
         if isinstance(built, MilpOutcome):
             if built.termination == Termination.TOO_LARGE and params.auto_resolution and formulation.energy_grid:
@@ -172,11 +172,9 @@ def _own_search(
     spec: BuildSpec,
     stats: MilpStats,
     workers: int | None = None,
-    source: BoundSource = BoundSource.COMBINATORIAL,
 ) -> MilpOutcome:
     """A formulation that runs its own search (column generation): its bound and its schedule.
-    ``workers``: threads for its branch-and-price (None: every core the run may use); ``source``:
-    where ``spec.fleet_bound`` came from."""
+    ``workers``: threads for its branch-and-price (None: every core the run may use)."""
     left = run.clock.left()
     warm = None if run.warm is None else run.warm.schedule
     with run.progress.phase(formulation.name, "column generation over sorties at exact energies"):
@@ -191,7 +189,7 @@ def _own_search(
         )
     if out.interrupted:
         run.clock.interrupt()
-    bound, source, steps = _own_bound(run, out, spec.fleet_bound, source)
+    bound, source, steps = _own_bound(run, out, spec.fleet_bound)
     what = f"{out.columns} sorties, {out.iterations} iterations, pricing {'closed' if out.closed else 'open'}"
     if out.nodes:
         tree = "closed" if out.tree_closed else f"open ({out.open_nodes} open nodes)"
@@ -224,11 +222,11 @@ def _own_search(
     return MilpOutcome(schedule, True, bound, source, term, None, "", stats)
 
 
-def _own_bound(run: _Run, out: Any, bound: int, source: BoundSource) -> tuple[int, BoundSource, tuple[ProofStep, ...]]:
-    """The bound of an own search's outcome ``out``, where it beats ``bound`` (from ``source``),
+def _own_bound(run: _Run, out: Any, bound: int) -> tuple[int, BoundSource, tuple[ProofStep, ...]]:
+    """The bound of an own search's outcome ``out`` where it beats the combinatorial ``bound``,
     and the proof step of its closed tree."""
     if out.bound is None or out.bound <= bound or not run.trusted:
-        return bound, source, ()
+        return bound, BoundSource.COMBINATORIAL, ()
     if out.tree_closed and out.search_fleet is not None and out.bound >= out.search_fleet:
         # The closed branch-and-price tree is a proof that one UAV fewer than its incumbent is not
         # enough, as a descent step is (uavmilp.milp.sortie.branch).
@@ -356,9 +354,7 @@ def _solve_built(run: _Run, model: BuiltModel, spec: BuildSpec, bound: int, stat
     return _raced(run, search, spec, bound)
 
 
-def _periodic_handoff(
-    run: _Run, sortie: OwnSearch, spec: BuildSpec, bound: int, source: BoundSource, stats: MilpStats
-) -> MilpOutcome:
+def _periodic_handoff(run: _Run, sortie: OwnSearch, spec: BuildSpec, stats: MilpStats) -> MilpOutcome:
     """Periodic mode, where the sortie model would race: its branch-and-price takes every core
     instead, one worker each, and the descent does not run, so its model is not built. On the 36
     periodic exact-scale rows with at most 9 subareas it proved every row the race proved, and one
@@ -367,8 +363,7 @@ def _periodic_handoff(
     run.progress.say(f"periodic mode: the sortie model's branch-and-price takes the {n} cores, one worker each")
     note = f"periodic mode: the sortie model's branch-and-price ran on {n} cores instead of racing the descent"
     stats = dataclasses.replace(stats, notes=(*stats.notes, note))
-    side_spec = dataclasses.replace(spec, fleet_bound=bound)
-    return _own_search(dataclasses.replace(run, formulation=sortie), sortie, side_spec, stats, n, source)
+    return _own_search(dataclasses.replace(run, formulation=sortie), sortie, spec, stats, n)
 
 
 SORTIE_THREAD = "uavmilp-sortie"

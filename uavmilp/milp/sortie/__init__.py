@@ -66,6 +66,16 @@ PERIODIC_MIP_SHARE = 0.05
 
 
 @dataclass(frozen=True)
+class ModeOptions:
+    """The search options of one mode (:meth:`Sortie.mode_options`)."""
+
+    order: tuple[str, ...]
+    strong: int
+    mip_share: float
+    parent_basis: bool
+
+
+@dataclass(frozen=True)
 class SortieOutcome:
     """What the column generation found.
 
@@ -260,6 +270,17 @@ class Sortie:
             check_int("trial_iterations", trial_iterations, minimum=1)
         self.trial_iterations = trial_iterations
 
+    def mode_options(self, instance: SlottedInstance) -> ModeOptions:
+        """The search options of the instance's mode (each has a horizon and a periodic value)."""
+        if instance.mode == "periodic":
+            return ModeOptions(
+                self.periodic_order,
+                self.periodic_strong_branching,
+                self.periodic_branch_mip_share,
+                self.periodic_parent_basis,
+            )
+        return ModeOptions(self.branch_order, self.strong_branching, self.branch_mip_share, self.parent_basis)
+
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
         if params is not None and params.resolution is not None:
@@ -381,7 +402,7 @@ class _Run:
         if best is None or root >= best.fleet:
             return
         pool = [] if self.master is None else list(self.master.flights)
-        periodic = self.inst.mode == "periodic"
+        mode = self.form.mode_options(self.inst)
         self.progress.say(f"branch-and-price from bound {root} to incumbent {best.fleet}")
         self.searching = Search(
             self.inst,
@@ -395,13 +416,13 @@ class _Run:
             columns_per_iteration=self.form.columns_per_iteration,
             per_key=self.form.per_key,
             node_limit=self.form.node_limit,
-            order=self.form.periodic_order if periodic else self.form.branch_order,
+            order=mode.order,
             clock=self.clock,
-            strong=self.form.periodic_strong_branching if periodic else self.form.strong_branching,
+            strong=mode.strong,
             trial_iterations=self.form.trial_iterations,
             rows=periodic_rows(self.inst, cuts=self.form.cycle_cuts, rotation=self.form.fix_rotation),
             workers=self.workers,
-            parent_basis=self.form.periodic_parent_basis if periodic else self.form.parent_basis,
+            parent_basis=mode.parent_basis,
         )
         self.search = self.searching.run()
         self.searching = None
@@ -674,8 +695,7 @@ class _Run:
             # HiGHS's time_limit counts the master's earlier runs too: set it from the run time so far.
             left = max(1e-3, self.left())
             if self.branches and math.isfinite(left):
-                periodic = self.inst.mode == "periodic"
-                left *= self.form.periodic_branch_mip_share if periodic else self.form.branch_mip_share
+                left *= self.form.mode_options(self.inst).mip_share
             clock = Clock(left) if self.clock is None else self.clock.limited(left)
             mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", h.getRunTime() + left)])
         self.mip_s += time.perf_counter() - t
@@ -733,6 +753,7 @@ __all__ = [
     "Chain",
     "Flight",
     "Master",
+    "ModeOptions",
     "Pricer",
     "Pricing",
     "Search",
