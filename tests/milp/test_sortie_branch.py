@@ -626,3 +626,99 @@ def test_workers_must_be_a_positive_count():
     inst = _gap()
     with pytest.raises(InputError, match="workers"):
         Sortie().solve(inst, fleet_bound=1, warm=_warm(inst), time_limit_s=5, progress=silent(), workers=0)
+
+
+# --------------------------------------------------------------------------- column management
+
+
+def _solved_with_a_row() -> tuple[BranchMaster, BranchRow]:
+    """random-3-s1-T14's master over every sortie, under one branching row (so artificial
+    columns sit among the sorties' columns), at its LP optimum."""
+    inst = _gap()
+    master = BranchMaster(inst, 1, 4)
+    master.add(all_sorties(inst))
+    master.set_rows((), 1.0)
+    _lp(master)
+    x = np.asarray(master.h.getSolution().col_value)
+    d = next(f for f, v in zip(master.flights, x[master.flight_cols]) if v > 1e-6).depart
+    row = BranchRow("depart", frozenset((d, 0, j) for j in range(1, 4)), "<=", 0)
+    master.set_rows((row,), 1e4)
+    _lp(master)
+    return master, row
+
+
+def _droppable(master: BranchMaster) -> np.ndarray:
+    """The sorties' columns nonbasic at 0 with a positive reduced cost."""
+    import highspy
+
+    cols = np.asarray(master.flight_cols)
+    status = master.h.getBasis().col_status
+    rc = np.asarray(master.h.getSolution().col_dual)
+    return np.array([c for c in cols if status[c] != highspy.HighsBasisStatus.kBasic and rc[c] > 1e-6], np.int32)
+
+
+def test_dropping_nonbasic_columns_keeps_the_optimum_the_indices_and_lets_them_be_priced_again():
+    master, _ = _solved_with_a_row()
+    value, before = _lp(master), list(master.flights)
+    cols = _droppable(master)
+    assert 0 < len(cols) < len(before)
+    dropped = [f for f, c in zip(before, master.flight_cols) if c in set(cols.tolist())]
+    keep = master.drop(cols)
+    assert int(keep.sum()) == master.columns == master.h.getNumCol()
+    assert len(master.flights) == len(master.flight_cols) == len(master.flight_arcs) == len(before) - len(cols)
+    lp = master.h.getLp()
+    cost = np.asarray(lp.col_cost_)
+    assert np.all(cost[master.art_cols] == master.art_cost) and np.all(cost[master.flight_cols] == 0.0)
+    start, index, val = (np.asarray(a) for a in (lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_))
+    for f, c in zip(master.flights[::7], master.flight_cols[::7]):  # each sortie still owns its column
+        rows, coef = master.column_of(f)
+        got = dict(zip(index[start[c] : start[c + 1]].tolist(), val[start[c] : start[c + 1]].tolist()))
+        assert got == dict(zip(rows.tolist(), coef.tolist()))
+    assert _lp(master) == pytest.approx(value, abs=1e-9)
+    assert master.h.getInfo().simplex_iteration_count == 0  # the basis survived the drop
+    assert master.add(dropped) == len(dropped)  # their keys were released: pricing may bring them back
+
+
+def test_a_saved_basis_remapped_after_a_drop_is_optimal_again():
+    master, row = _solved_with_a_row()
+    value = _lp(master)
+    saved = master.save_basis()
+    master.set_rows((), 1.0)
+    _lp(master)  # the basis moves away from the saved one
+    cols = np.intersect1d(_droppable(master), _nonbasic_in(saved))
+    assert len(cols)
+    keep = master.drop(cols)
+    master.set_rows((row,), 1e4)
+    master.restore_basis(saved.without(keep))
+    assert master.h.getBasis().valid
+    assert _lp(master) == pytest.approx(value, abs=1e-9)
+    assert master.h.getInfo().simplex_iteration_count == 0
+
+
+def _nonbasic_in(saved) -> np.ndarray:
+    import highspy
+
+    return np.array([i for i, s in enumerate(saved.cols) if s != highspy.HighsBasisStatus.kBasic], np.int32)
+
+
+@pytest.mark.parametrize("make", [_gap, _periodic_gap])
+@pytest.mark.parametrize("workers", [1, 2])
+def test_the_search_with_column_management_proves_the_same_optimum(make, workers):
+    """A cap of half a sortie per row: the masters are cut back at nearly every node, and the
+    tree still closes at the optimum 6 with a verified schedule."""
+    inst = make()
+    search = _search(inst, workers=workers, column_cap=0.5, column_keep=0.25)
+    got = search.run()
+    assert got.closed and got.bound == 6 and got.schedule.fleet == 6 and verify(inst, got.schedule).ok
+    assert got.dropped > 0
+
+
+@pytest.mark.parametrize(
+    ("kw", "field"),
+    [({"column_keep": 0}, "column_keep"), ({"column_cap": 3.0, "column_keep": 3.0}, "column_cap")],
+)
+def test_column_management_limits_are_checked(kw, field):
+    from uavmilp.errors import InputError
+
+    with pytest.raises(InputError, match=field):
+        Sortie(**kw)

@@ -221,6 +221,15 @@ def run(h: Any, clock: Clock, watch: _Watch | None = None) -> bool:
     return race([h], clock, [watch or _Watch()])[0]
 
 
+def run_here(h: Any) -> bool:
+    """``h.run()`` in the calling thread, without interrupt callbacks: for the short LPs of a
+    search, where a Python callback at HiGHS's every check would wait for the GIL while another
+    worker prices (docs/formulation.md, "Column management and direct LP runs"). HiGHS releases the
+    GIL while it runs; its time limit ends the run, and a Ctrl-C takes effect when it returns."""
+    h.run()
+    return True
+
+
 def race(
     hs: list[Any],
     clock: Clock,

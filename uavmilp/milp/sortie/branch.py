@@ -41,7 +41,7 @@ from ...instance import SlottedInstance
 from ...progress import Clock, Progress
 from ...schedule import COVER, Schedule
 from ...verify import verify
-from ..highs import ceil_bound, set_options, solve_mip
+from ..highs import _highspy, ceil_bound, set_options, solve_mip
 from .decode import decode
 from .flight import Flight, busy_slots, flights_of, period_of
 from .master import Master, SavedBasis, reduced_cost, time_left
@@ -117,7 +117,10 @@ class SearchOutcome:
     interrupted
         Stopped by KeyboardInterrupt.
     seconds, columns
-        Wall-clock seconds of the search; sorties in its master at the end.
+        Wall-clock seconds of the search; sorties in its master at the end (the largest
+        worker's).
+    dropped
+        Sorties column management dropped from the masters (some may have been priced again).
     message
         What happened, one sentence.
     """
@@ -131,6 +134,7 @@ class SearchOutcome:
     seconds: float
     columns: int
     message: str
+    dropped: int = 0
 
 
 class BranchMaster(Master):
@@ -146,8 +150,12 @@ class BranchMaster(Master):
     def __init__(self, instance: SlottedInstance, threads: int | None, simplex_strategy: int) -> None:
         super().__init__(instance, threads, simplex_strategy)
         self.simplex_strategy = simplex_strategy
+        # Node LPs take tens of milliseconds: run in place, without Python callbacks, they leave the
+        # GIL to the other workers (400 nodes of grid-3x3-P36 on two workers: 31 s, 36 s with them).
+        self.direct_runs = True
         self.quantities: list[frozenset[Arc]] = []
         self.index: dict[frozenset[Arc], int] = {}
+        self.arc_rows: dict[Arc, list[int]] = {}  # per action, the quantities whose set holds it
         self.branch: tuple[BranchRow, ...] = ()
         self.flight_cols: list[int] = []
         self.flight_arcs: list[tuple[Arc, ...]] = []  # per flight, its actions (a multiset in periodic mode)
@@ -158,13 +166,12 @@ class BranchMaster(Master):
         rows, coef = super().column_of(f)
         if not self.quantities:
             return rows, coef
-        arcs = arcs_of(f, self.period)
-        extra, times = [], []
-        for k, q in enumerate(self.quantities):
-            m = _uses(arcs, q)
-            if m:
-                extra.append(self.rows + k)
-                times.append(float(m))
+        uses: dict[int, int] = {}
+        for a in arcs_of(f, self.period):
+            for k in self.arc_rows.get(a, ()):
+                uses[k] = uses.get(k, 0) + 1
+        extra = [self.rows + k for k in sorted(uses)]
+        times = [float(uses[k]) for k in sorted(uses)]
         # Horizon mode: a sortie uses at most one arc of each branching set (coefficient 1); periodic
         # mode: as often as it passes the set's slots mod P (docs/formulation.md).
         return np.concatenate([rows, np.array(extra, dtype=np.int32)]).astype(np.int32), np.concatenate(
@@ -181,6 +188,28 @@ class BranchMaster(Master):
         self.flight_arcs.extend(arcs_of(f, self.period) for f in self.flights[len(self.flights) - k :])
         return k
 
+    def drop(self, cols: np.ndarray) -> np.ndarray:
+        """Delete the flight columns ``cols`` (HiGHS indices, each nonbasic at 0 in the current
+        basis, so the basis stays valid); their sorties may be priced again. Returns the mask of
+        the columns kept, over the columns before."""
+        cols = np.unique(np.asarray(cols, dtype=np.int32))
+        keep = np.ones(self.columns, dtype=bool)
+        keep[cols] = False
+        if not len(cols):
+            return keep
+        self.h.deleteCols(len(cols), cols)
+        new = np.cumsum(keep) - 1
+        kept = keep[np.asarray(self.flight_cols, dtype=np.int64)]
+        for f, k in zip(self.flights, kept):
+            if not k:
+                self.keys.discard((f.depart, f.actions))
+        self.flights = [f for f, k in zip(self.flights, kept) if k]
+        self.flight_arcs = [a for a, k in zip(self.flight_arcs, kept) if k]
+        self.flight_cols = [int(new[c]) for c in self.flight_cols if keep[c]]
+        self.art_cols = [int(new[c]) for c in self.art_cols]
+        self.columns = int(keep.sum())
+        return keep
+
     def _new_quantity(self, q: frozenset[Arc]) -> None:
         """A free row for the flow through ``q`` (every column's coefficient) and its artificials."""
         h = self.h
@@ -194,6 +223,8 @@ class BranchMaster(Master):
             self.art_cols.append(self.columns)
             self.columns += 1
         self.index[q] = len(self.quantities)
+        for a in q:
+            self.arc_rows.setdefault(a, []).append(len(self.quantities))
         self.quantities.append(q)
 
     def set_rows(self, rows: tuple[BranchRow, ...], art_cost: float) -> None:
@@ -331,6 +362,8 @@ class Search:
         rows: tuple[BranchRow, ...] = (),
         workers: int = 1,
         parent_basis: bool = True,
+        column_cap: float | None = None,
+        column_keep: float = 3.0,
     ) -> None:
         self.order, self.strong, self.trial_iterations = order, strong, trial_iterations
         self.clock = clock
@@ -341,6 +374,8 @@ class Search:
         self.threads, self.simplex_strategy = threads, simplex_strategy
         self.parent_basis = parent_basis
         self.pool = pool
+        self.column_cap, self.column_keep = column_cap, column_keep  # sorties per master row
+        self.purged = 0  # sorties dropped by column management, over every worker
         self.n_workers = max(1, int(workers))
         self.workers = [self._worker(0)]  # the others are made when the search runs
         self._local = threading.local()  # which worker this thread is (the caller's: 0)
@@ -518,6 +553,7 @@ class Search:
             seconds=round(time.perf_counter() - self.t0, 4),
             columns=max(len(w.master.flights) for w in self.workers),
             message=msg,
+            dropped=self.purged,
         )
 
     def push(self, rows: tuple[BranchRow, ...], bound: int, depth: int, start: SavedBasis | None = None) -> None:
@@ -585,6 +621,7 @@ class Search:
             self.offer(decode(self.inst, chosen))
             if self.upper <= bound:
                 return  # integral: the node's optimum is found
+        self.purge()
         basis = self.loaded = self.master.save_basis() if self.parent_basis else None
         row = self.choose(support, node.rows)
         if row is None:
@@ -594,6 +631,36 @@ class Search:
         depth = -node.neg_depth + 1
         self.push((*node.rows, lo), bound, depth, basis)
         self.push((*node.rows, hi), bound, depth, basis)
+
+    def purge(self) -> None:
+        """Column management: past ``column_cap`` sorties per master row, drop those with the
+        highest reduced costs at this node's optimum down to ``column_keep`` per row. A column
+        basic here or in a basis saved for one of this worker's open nodes stays, and those
+        bases are remapped. A dropped sortie may be priced again: the node LPs stay exact."""
+        me = self._me()
+        master = me.master
+        if self.column_cap is None or len(master.flights) <= self.column_cap * master.rows:
+            return
+        basic = _highspy().HighsBasisStatus.kBasic
+        with self.cond:  # another worker may take a node from this heap meanwhile
+            cols = np.asarray(master.flight_cols, dtype=np.int64)
+            protect = np.zeros(master.columns, dtype=bool)
+            bases = [master.h.getBasis().col_status, *(n.start.cols for n in me.heap if n.start is not None)]
+            for status in bases:
+                protect[: len(status)] |= np.fromiter((s == basic for s in status), dtype=bool, count=len(status))
+            rc = np.asarray(master.h.getSolution().col_dual, dtype=float)[cols]
+            free = ~protect[cols]
+            excess = len(cols) - int(self.column_keep * master.rows)
+            worst = np.argsort(np.where(free, -rc, np.inf), kind="stable")[: max(0, excess)]
+            worst = worst[free[worst]]
+            if not len(worst):
+                return
+            keep = master.drop(cols[worst])
+            remapped: dict[int, SavedBasis] = {}  # children of one node share one basis object
+            for n in me.heap:
+                if n.start is not None:
+                    n.start = remapped.setdefault(id(n.start), n.start.without(keep))
+            self.purged += len(worst)
 
     def choose(
         self, support: list[tuple[Flight, float]], rows: tuple[BranchRow, ...] = ()

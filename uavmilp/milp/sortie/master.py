@@ -12,7 +12,7 @@ import numpy as np
 from ...instance import SlottedInstance
 from ...progress import Clock
 from ...result import Termination
-from ..highs import _highspy, new_highs, run, set_options, termination_of
+from ..highs import _highspy, new_highs, run, run_here, set_options, termination_of
 from .flight import Action, Flight, busy_slots, cover_slots, period_of
 
 _NO_LIMIT = 2**31 - 1  # HiGHS's default simplex_iteration_limit
@@ -34,6 +34,7 @@ class Master:
     def __init__(self, instance: SlottedInstance, threads: int | None = None, simplex_strategy: int = 4) -> None:
         self.inst = instance
         self.clock: Clock | None = None  # the run's clock, if any: the LP solves derive theirs from it
+        self.direct_runs = False  # LPs in the calling thread, without interrupt callbacks (.branch)
         n = instance.subareas
         self.slots = cover_slots(instance)
         self.period = period_of(instance)
@@ -113,7 +114,9 @@ class Master:
         set_options(h, [("time_limit", limit)])
         limit_s = time_limit_s if math.isfinite(time_limit_s) else None
         clock = Clock(limit_s) if self.clock is None else self.clock.limited(limit_s)
-        finished = run(h, clock)  # in a thread of its own: a Ctrl-C stops it (uavmilp.milp.highs.run)
+        # In a thread of its own, so a Ctrl-C stops it (uavmilp.milp.highs.run); the search's short
+        # node LPs run in place (run_here).
+        finished = run_here(h) if self.direct_runs else run(h, clock)
         if clock.interrupted:
             raise KeyboardInterrupt  # the column generation ends with what it has (uavmilp.milp.sortie)
         if not finished or termination_of(h.getModelStatus()) not in (Termination.OPTIMAL, *stopped):
@@ -172,6 +175,11 @@ class SavedBasis:
 
     cols: tuple[Any, ...]
     rows: tuple[Any, ...]
+
+    def without(self, keep: np.ndarray) -> SavedBasis:
+        """The same basis after the columns outside ``keep`` (a mask over the columns then,
+        covering at least those saved) were deleted: they must be nonbasic here."""
+        return SavedBasis(tuple(s for s, k in zip(self.cols, keep) if k), self.rows)
 
 
 def time_left(deadline: float, clock: Clock | None) -> float:
