@@ -715,10 +715,21 @@ def test_the_search_with_column_management_proves_the_same_optimum(make, workers
 
 @pytest.mark.parametrize(
     ("kw", "field"),
-    [({"column_keep": 0}, "column_keep"), ({"column_cap": 3.0, "column_keep": 3.0}, "column_cap")],
+    [
+        ({"column_keep": 0}, "column_keep"),
+        ({"column_cap": 3.0, "column_keep": 3.0}, "column_cap"),
+        ({"periodic_column_cap": 2.0}, "periodic_column_cap"),
+    ],
 )
 def test_column_management_limits_are_checked(kw, field):
     from uavmilp.errors import InputError
 
     with pytest.raises(InputError, match=field):
         Sortie(**kw)
+
+
+def test_column_management_is_on_in_periodic_mode_only_by_default():
+    form = Sortie()
+    assert form.mode_options(_periodic_gap()).column_cap == 7.0
+    assert form.mode_options(_gap()).column_cap is None
+    assert Sortie(column_cap=5.0).mode_options(_gap()).column_cap == 5.0

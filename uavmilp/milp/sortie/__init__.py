@@ -63,7 +63,7 @@ from .profile import time_profile_duals
 # exact-scale run proved 31 of the 36 periodic rows with at most 9 subareas, at 5 % 32, none lost
 # and none slower by more than noise: the tree finds the better schedules there (docs/formulation.md).
 PERIODIC_MIP_SHARE = 0.05
-# Column management in the search (sorties per master row): past 7 per row, down to 3 per row.
+# Column management in the periodic search (sorties per master row): past 7 per row, down to 3.
 # Without it a master grew from 2,489 sorties to 8,555 in 220 nodes of grid-3x3-P36 and its node LPs
 # slowed with it: 200 nodes took 41.5 s without and 26.9 s with (docs/formulation.md, "Column
 # management and direct LP runs").
@@ -79,6 +79,7 @@ class ModeOptions:
     strong: int
     mip_share: float
     parent_basis: bool
+    column_cap: float | None
 
 
 @dataclass(frozen=True)
@@ -199,12 +200,13 @@ class Sortie:
     parent_basis, periodic_parent_basis
         Each node's LP starts from its parent's saved basis (else from the basis HiGHS last
         solved), in horizon and in periodic mode.
-    column_cap, column_keep
+    column_cap, periodic_column_cap, column_keep
         Column management in the search, in sorties per row of the master (cover and busy
-        rows): past ``column_cap`` times that many sorties in a worker's master, the ones with
-        the highest reduced costs at the node's optimum are dropped down to ``column_keep``
-        times as many (None: never). Pricing brings back any that is needed, so every node's
-        LP bound stays exact.
+        rows): past ``column_cap`` (horizon mode) or ``periodic_column_cap`` times that many
+        sorties in a worker's master, the ones with the highest reduced costs at the node's
+        optimum are dropped down to ``column_keep`` times as many (None: never; by default on
+        in periodic mode only). Pricing brings back any that is needed, so every node's LP
+        bound stays exact.
     """
 
     name = "sortie"
@@ -240,7 +242,8 @@ class Sortie:
         periodic_strong_branching: int = PERIODIC_STRONG,
         cycle_cuts: bool = True,
         fix_rotation: bool = True,
-        column_cap: float | None = COLUMN_CAP,
+        column_cap: float | None = None,
+        periodic_column_cap: float | None = COLUMN_CAP,
         column_keep: float = COLUMN_KEEP,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
@@ -285,9 +288,10 @@ class Sortie:
         self.trial_iterations = trial_iterations
         if not (isinstance(column_keep, (int, float)) and column_keep > 0):
             raise InputError("column_keep", column_keep, "must be a positive number of sorties per row")
-        if column_cap is not None and not (isinstance(column_cap, (int, float)) and column_cap > column_keep):
-            raise InputError("column_cap", column_cap, f"must exceed column_keep ({column_keep}), or be None")
-        self.column_cap, self.column_keep = column_cap, column_keep
+        for name, cap in (("column_cap", column_cap), ("periodic_column_cap", periodic_column_cap)):
+            if cap is not None and not (isinstance(cap, (int, float)) and cap > column_keep):
+                raise InputError(name, cap, f"must exceed column_keep ({column_keep}), or be None")
+        self.column_cap, self.periodic_column_cap, self.column_keep = column_cap, periodic_column_cap, column_keep
 
     def mode_options(self, instance: SlottedInstance) -> ModeOptions:
         """The search options of the instance's mode (each has a horizon and a periodic value)."""
@@ -297,8 +301,11 @@ class Sortie:
                 self.periodic_strong_branching,
                 self.periodic_branch_mip_share,
                 self.periodic_parent_basis,
+                self.periodic_column_cap,
             )
-        return ModeOptions(self.branch_order, self.strong_branching, self.branch_mip_share, self.parent_basis)
+        return ModeOptions(
+            self.branch_order, self.strong_branching, self.branch_mip_share, self.parent_basis, self.column_cap
+        )
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
         """Why the formulation cannot take this instance (or these MilpParams), or None."""
@@ -442,7 +449,7 @@ class _Run:
             rows=periodic_rows(self.inst, cuts=self.form.cycle_cuts, rotation=self.form.fix_rotation),
             workers=self.workers,
             parent_basis=mode.parent_basis,
-            column_cap=self.form.column_cap,
+            column_cap=mode.column_cap,
             column_keep=self.form.column_keep,
         )
         self.search = self.searching.run()
