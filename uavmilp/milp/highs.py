@@ -221,12 +221,17 @@ def run(h: Any, clock: Clock, watch: _Watch | None = None) -> bool:
     return race([h], clock, [watch or _Watch()])[0]
 
 
-def run_here(h: Any) -> bool:
+def run_here(h: Any, clock: Clock) -> bool:
     """``h.run()`` in the calling thread, without interrupt callbacks: for the short LPs of a
     search, where a Python callback at HiGHS's every check would wait for the GIL while another
     worker prices (docs/formulation.md, "Column management and direct LP runs"). HiGHS releases the
-    GIL while it runs; its time limit ends the run, and a Ctrl-C takes effect when it returns."""
-    h.run()
+    GIL while it runs; its time limit ends the run, and a Ctrl-C takes effect when it returns.
+
+    HiGHS's thread scheduler belongs to the thread: one set up for another thread count by an
+    earlier run in this thread refuses the run (an error before any solve). That run goes to a
+    thread of its own instead (:func:`run`)."""
+    if h.run() == _highspy().HighsStatus.kError and h.getModelStatus() == _highspy().HighsModelStatus.kNotset:
+        return run(h, clock)
     return True
 
 

@@ -445,13 +445,14 @@ class Search:
         """Solve nodes until the tree closes, time runs out or the node limit is reached; with
         ``workers`` above one, that many threads, each with its own master LP, share the tree."""
         self.workers += [self._worker(i) for i in range(len(self.workers), self.n_workers)]
+        # Every worker in a thread of its own, the caller's too: each gets a HiGHS thread scheduler
+        # of its own for its node LPs (uavmilp.milp.highs.run_here), and the caller catches Ctrl-C.
         others = [
             threading.Thread(target=self._loop, args=(i,), name="uavmilp-bnp", daemon=True)
-            for i in range(1, len(self.workers))
+            for i in range(len(self.workers))
         ]
         for t in others:
             t.start()
-        self._loop(0)
         for t in others:
             while t.is_alive():
                 try:

@@ -116,7 +116,7 @@ class Master:
         clock = Clock(limit_s) if self.clock is None else self.clock.limited(limit_s)
         # In a thread of its own, so a Ctrl-C stops it (uavmilp.milp.highs.run); the search's short
         # node LPs run in place (run_here).
-        finished = run_here(h) if self.direct_runs else run(h, clock)
+        finished = run_here(h, clock) if self.direct_runs else run(h, clock)
         if clock.interrupted:
             raise KeyboardInterrupt  # the column generation ends with what it has (uavmilp.milp.sortie)
         if not finished or termination_of(h.getModelStatus()) not in (Termination.OPTIMAL, *stopped):
