@@ -132,3 +132,32 @@ def test_a_deadline_overrun_stopped_by_the_race_is_a_time_limit_not_an_interrupt
     run = solve_mip(h, clock, None, silent(), options=[("time_limit", 1e6)])
     assert not clock.interrupted and run.highs_status == "Interrupted by user"
     assert run.termination == Termination.TIME_LIMIT
+
+
+def _tiny_lp(threads: int):
+    """min x0 + x1 with x0 + x1 >= 1: optimum 1."""
+    h = new_highs([("threads", threads)])
+    h.addCols(
+        2, np.ones(2), np.zeros(2), np.full(2, np.inf), 0, np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0)
+    )
+    h.addRow(1.0, np.inf, 2, np.array([0, 1], np.int32), np.ones(2))
+    return h
+
+
+def test_run_here_solves_even_where_this_threads_scheduler_has_another_thread_count():
+    """HiGHS refuses a run whose thread count differs from the scheduler the thread already set
+    up; run_here then solves it in a thread of its own."""
+    box = []
+
+    def work() -> None:  # a fresh thread, so no earlier test's scheduler is in the way
+        first = _tiny_lp(2)
+        first.run()
+        second = _tiny_lp(1)
+        refused = second.run() == highspy.HighsStatus.kError  # the clash run_here works around
+        box.append((refused, highs_mod.run_here(second, Clock()), second.getModelStatus()))
+
+    t = threading.Thread(target=work)
+    t.start()
+    t.join()
+    refused, finished, status = box[0]
+    assert refused and finished and status == highspy.HighsModelStatus.kOptimal

@@ -163,11 +163,20 @@ class BranchMaster(Master):
         self.art_cost = 1.0
 
     def column_of(self, f: Flight) -> tuple[np.ndarray, np.ndarray]:
+        return self._column(f, arcs_of(f, self.period))
+
+    def columns_of(self, new: list[Flight]) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The new flights' columns; their actions, computed once, are kept for the later rows."""
+        arcs = [arcs_of(f, self.period) for f in new]
+        self.flight_arcs.extend(arcs)  # Master.add appends the flights themselves in this order
+        return [self._column(f, a) for f, a in zip(new, arcs)]
+
+    def _column(self, f: Flight, arcs: tuple[Arc, ...]) -> tuple[np.ndarray, np.ndarray]:
         rows, coef = super().column_of(f)
         if not self.quantities:
             return rows, coef
         uses: dict[int, int] = {}
-        for a in arcs_of(f, self.period):
+        for a in arcs:
             for k in self.arc_rows.get(a, ()):
                 uses[k] = uses.get(k, 0) + 1
         extra = [self.rows + k for k in sorted(uses)]
@@ -185,7 +194,6 @@ class BranchMaster(Master):
             # New columns leave the basis primal feasible: the primal simplex goes on from it.
             set_options(self.h, [("simplex_strategy", self.simplex_strategy)])
         self.flight_cols.extend(range(before, before + k))
-        self.flight_arcs.extend(arcs_of(f, self.period) for f in self.flights[len(self.flights) - k :])
         return k
 
     def drop(self, cols: np.ndarray) -> np.ndarray:
@@ -447,13 +455,13 @@ class Search:
         self.workers += [self._worker(i) for i in range(len(self.workers), self.n_workers)]
         # Every worker in a thread of its own, the caller's too: each gets a HiGHS thread scheduler
         # of its own for its node LPs (uavmilp.milp.highs.run_here), and the caller catches Ctrl-C.
-        others = [
+        threads = [
             threading.Thread(target=self._loop, args=(i,), name="uavmilp-bnp", daemon=True)
             for i in range(len(self.workers))
         ]
-        for t in others:
+        for t in threads:
             t.start()
-        for t in others:
+        for t in threads:
             while t.is_alive():
                 try:
                     t.join()
@@ -646,7 +654,8 @@ class Search:
         with self.cond:  # another worker may take a node from this heap meanwhile
             cols = np.asarray(master.flight_cols, dtype=np.int64)
             protect = np.zeros(master.columns, dtype=bool)
-            bases = [master.h.getBasis().col_status, *(n.start.cols for n in me.heap if n.start is not None)]
+            saved = {id(n.start): n.start.cols for n in me.heap if n.start is not None}  # siblings share one
+            bases = [master.h.getBasis().col_status, *saved.values()]
             for status in bases:
                 protect[: len(status)] |= np.fromiter((s == basic for s in status), dtype=bool, count=len(status))
             rc = np.asarray(master.h.getSolution().col_dual, dtype=float)[cols]

@@ -79,6 +79,10 @@ class Master:
         rows, counts = np.unique(np.array(cov + busy, dtype=np.int32), return_counts=True)
         return rows.astype(np.int32), counts.astype(float)
 
+    def columns_of(self, new: list[Flight]) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The columns of flights about to be added (:meth:`add`), in order."""
+        return [self.column_of(f) for f in new]
+
     def add(self, flights: list[Flight] | tuple[Flight, ...]) -> int:
         """Add the flights not yet in the master; returns how many were new."""
         new = []
@@ -89,7 +93,7 @@ class Master:
                 new.append(f)
         if not new:
             return 0
-        cols = [self.column_of(f) for f in new]
+        cols = self.columns_of(new)
         starts = np.cumsum([0] + [len(i) for i, _ in cols[:-1]]).astype(np.int32)
         ind = np.concatenate([i for i, _ in cols]).astype(np.int32)
         val = np.concatenate([v for _, v in cols])
