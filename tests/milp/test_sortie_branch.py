@@ -94,7 +94,7 @@ def _node_lps_match_the_lp_over_every_sortie(
     """The root's branching pair (as the search would choose it): each child's LP by column
     generation equals the LP over ``flights`` (every sortie) under the same row; returns the pair."""
     search = _search(inst, order=order)
-    value, x, in_use = search.node_lp(())
+    value, x, in_use, _ = search.node_lp(())
     support = [(f, float(v)) for f, v in zip(search.master.flights, x[search.master.flight_cols]) if v > 1e-9]
     pair = search.choose(support)
     assert pair is not None and not in_use
@@ -104,7 +104,7 @@ def _node_lps_match_the_lp_over_every_sortie(
     assert _lp(full) == pytest.approx(value, abs=1e-7)
     moved = 0
     for row in pair:
-        node_value, _, node_in_use = search.node_lp((row,))
+        node_value, _, node_in_use, _ = search.node_lp((row,))
         full.set_rows((row,), 1e4)
         brute = _lp(full)
         assert not node_in_use and not full.art_in_use()
@@ -282,7 +282,7 @@ def test_a_node_the_scheme_cannot_split_stays_open_unless_its_mip_meets_its_boun
 def test_strong_branching_takes_the_flow_whose_weaker_child_lp_is_highest_and_restores_the_node():
     inst = _gap()
     search = _search(inst, strong=4)
-    _, x, _ = search.node_lp(())
+    _, x, _, _ = search.node_lp(())
     master = search.master
     support = [(f, float(v)) for f, v in zip(master.flights, x[master.flight_cols]) if v > 1e-9]
     chosen = search.choose(support, ())
@@ -312,7 +312,7 @@ def test_strong_branching_takes_the_flow_whose_weaker_child_lp_is_highest_and_re
 def test_a_trial_lp_stopped_early_is_below_the_child_lp_and_the_limit_is_lifted_after():
     inst = _gap()
     search = _search(inst)
-    _, x, _ = search.node_lp(())
+    _, x, _, _ = search.node_lp(())
     master = search.master
     support = [(f, float(v)) for f, v in zip(master.flights, x[master.flight_cols]) if v > 1e-9]
     search.strong = 1

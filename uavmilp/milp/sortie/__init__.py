@@ -80,6 +80,7 @@ class ModeOptions:
     mip_share: float
     parent_basis: bool
     column_cap: float | None
+    fixing: bool
 
 
 @dataclass(frozen=True)
@@ -207,6 +208,11 @@ class Sortie:
         optimum are dropped down to ``column_keep`` times as many (None: never; by default on
         in periodic mode only). Pricing brings back any that is needed, so every node's LP
         bound stays exact.
+    fixing, periodic_fixing
+        Reduced-cost fixing at every node of the search, in horizon and in periodic mode: an
+        action every sortie through which prices above U - 1 - LP at the node's optimal duals is
+        in no schedule of the node's subtree with fewer UAVs than the incumbent, and is fixed
+        out of it (:meth:`~uavmilp.milp.sortie.branch.Search.fix`).
     """
 
     name = "sortie"
@@ -245,6 +251,8 @@ class Sortie:
         column_cap: float | None = None,
         periodic_column_cap: float | None = COLUMN_CAP,
         column_keep: float = COLUMN_KEEP,
+        fixing: bool = True,
+        periodic_fixing: bool = True,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -292,6 +300,7 @@ class Sortie:
             if cap is not None and not (isinstance(cap, (int, float)) and cap > column_keep):
                 raise InputError(name, cap, f"must exceed column_keep ({column_keep}), or be None")
         self.column_cap, self.periodic_column_cap, self.column_keep = column_cap, periodic_column_cap, column_keep
+        self.fixing, self.periodic_fixing = fixing, periodic_fixing
 
     def mode_options(self, instance: SlottedInstance) -> ModeOptions:
         """The search options of the instance's mode (each has a horizon and a periodic value)."""
@@ -302,9 +311,15 @@ class Sortie:
                 self.periodic_branch_mip_share,
                 self.periodic_parent_basis,
                 self.periodic_column_cap,
+                self.periodic_fixing,
             )
         return ModeOptions(
-            self.branch_order, self.strong_branching, self.branch_mip_share, self.parent_basis, self.column_cap
+            self.branch_order,
+            self.strong_branching,
+            self.branch_mip_share,
+            self.parent_basis,
+            self.column_cap,
+            self.fixing,
         )
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
@@ -451,6 +466,7 @@ class _Run:
             parent_basis=mode.parent_basis,
             column_cap=mode.column_cap,
             column_keep=self.form.column_keep,
+            fixing=mode.fixing,
         )
         self.search = self.searching.run()
         self.searching = None

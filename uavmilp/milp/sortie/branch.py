@@ -33,6 +33,7 @@ import heapq
 import math
 import threading
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -70,6 +71,10 @@ STRONG = 5
 # Trial LPs to optimality by default: stopped after 30 dual simplex iterations they proved 5 of the
 # 6 hardest T = 48 rows in the default two-core run, to optimality 6 (docs/formulation.md).
 TRIAL_ITERATIONS: int | None = None
+# Reduced-cost fixing: an action whose every sortie prices above the gap to U - 1 by more than this
+# is fixed out of the node's subtree (a margin far above HiGHS's 1e-9 tolerances).
+_FIX_TOL = 1e-5
+FIX = "fix"  # the BranchRow of actions fixed out by reduced cost (not a row of the master: column bounds)
 _NODE_MIP_SHARE = 0.25  # of the time left, for the restricted master MIP of a node with integral flows
 
 
@@ -93,7 +98,7 @@ class BranchRow:
     """A branching constraint: the sorties using an action of ``arcs`` number ``<= rhs`` or ``>= rhs``
     (periodic mode: each counted as often as it takes one, every pass round the cycle)."""
 
-    what: str  # "depart", "arrive", "move"; at the root, "cut" or "rotation" (.cycle)
+    what: str  # "depart", "arrive", "move"; at the root, "cut" or "rotation" (.cycle); FIX (<= 0)
     arcs: frozenset[Arc]
     sense: str  # "<=" or ">="
     rhs: int
@@ -121,6 +126,8 @@ class SearchOutcome:
         worker's).
     dropped
         Sorties column management dropped from the masters (some may have been priced again).
+    fixed
+        Actions reduced-cost fixing fixed out, summed over the nodes that fixed some.
     message
         What happened, one sentence.
     """
@@ -135,6 +142,7 @@ class SearchOutcome:
     columns: int
     message: str
     dropped: int = 0
+    fixed: int = 0
 
 
 class BranchMaster(Master):
@@ -159,6 +167,15 @@ class BranchMaster(Master):
         self.branch: tuple[BranchRow, ...] = ()
         self.flight_cols: list[int] = []
         self.flight_arcs: list[tuple[Arc, ...]] = []  # per flight, its actions (a multiset in periodic mode)
+        # Reduced-cost fixing (FIX rows): the node's forbidden actions, flat over arc_cost's shape, and
+        # the flights whose columns are held at 0 for them; each flight's actions as flat indices.
+        n1 = instance.subareas + 1
+        self.arc_shape = (busy_slots(instance), n1, n1)
+        self.forbidden = np.zeros(math.prod(self.arc_shape), dtype=bool)
+        self.flight_ids: list[np.ndarray] = []
+        self.held = np.zeros(0, dtype=bool)
+        self._ids: tuple[np.ndarray, np.ndarray] | None = None  # the ids concatenated, and the starts
+        self._flat: dict[frozenset[Arc], np.ndarray] = {}
         self.art_cols: list[int] = []  # two per quantity
         self.art_cost = 1.0
 
@@ -169,6 +186,8 @@ class BranchMaster(Master):
         """The new flights' columns; their actions, computed once, are kept for the later rows."""
         arcs = [arcs_of(f, self.period) for f in new]
         self.flight_arcs.extend(arcs)  # Master.add appends the flights themselves in this order
+        self.flight_ids.extend(np.ravel_multi_index(np.array(a).T, self.arc_shape) for a in arcs)
+        self._ids = None
         return [self._column(f, a) for f, a in zip(new, arcs)]
 
     def _column(self, f: Flight, arcs: tuple[Arc, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -194,6 +213,7 @@ class BranchMaster(Master):
             # New columns leave the basis primal feasible: the primal simplex goes on from it.
             set_options(self.h, [("simplex_strategy", self.simplex_strategy)])
         self.flight_cols.extend(range(before, before + k))
+        self.held = np.concatenate([self.held, np.zeros(k, dtype=bool)])  # new columns are free
         return k
 
     def drop(self, cols: np.ndarray) -> np.ndarray:
@@ -213,6 +233,9 @@ class BranchMaster(Master):
                 self.keys.discard((f.depart, f.actions))
         self.flights = [f for f, k in zip(self.flights, kept) if k]
         self.flight_arcs = [a for a, k in zip(self.flight_arcs, kept) if k]
+        self.flight_ids = [a for a, k in zip(self.flight_ids, kept) if k]
+        self.held = self.held[kept]
+        self._ids = None
         self.flight_cols = [int(new[c]) for c in self.flight_cols if keep[c]]
         self.art_cols = [int(new[c]) for c in self.art_cols]
         self.columns = int(keep.sum())
@@ -236,7 +259,10 @@ class BranchMaster(Master):
         self.quantities.append(q)
 
     def set_rows(self, rows: tuple[BranchRow, ...], art_cost: float) -> None:
-        """The node's branching rows: their flows bounded, every other flow free."""
+        """The node's branching rows: their flows bounded, every other flow free; the columns of
+        sorties taking an action fixed out (FIX rows) held at 0, every other column free."""
+        self.hold(r for r in rows if r.what == FIX)
+        rows = tuple(r for r in rows if r.what != FIX)
         for r in rows:
             if r.arcs not in self.index:
                 self._new_quantity(r.arcs)
@@ -257,6 +283,38 @@ class BranchMaster(Master):
             set_options(self.h, [("simplex_strategy", _DUAL_SIMPLEX)])
         self.set_art_cost(art_cost)
 
+    def hold(self, fixes: Iterable[BranchRow]) -> None:
+        """Forbid the actions of ``fixes`` (and no others): the columns taking one are held at 0
+        (upper bound 0), the pricing prices them at inf (:meth:`arc_cost`)."""
+        forbidden = np.zeros_like(self.forbidden)
+        for r in fixes:
+            forbidden[self.flat(r.arcs)] = True
+        if not forbidden.any() and not self.held.any():
+            self.forbidden = forbidden
+            return
+        if self._ids is None:
+            lengths = [len(a) for a in self.flight_ids]
+            cat = np.concatenate(self.flight_ids) if lengths else np.zeros(0, dtype=np.int64)
+            self._ids = cat, np.cumsum([0, *lengths[:-1]]).astype(np.int64)
+        cat, starts = self._ids
+        hit = np.logical_or.reduceat(forbidden[cat], starts) if len(cat) else np.zeros(0, dtype=bool)
+        cols = np.asarray(self.flight_cols, dtype=np.int32)
+        for change, upper in ((hit & ~self.held, 0.0), (~hit & self.held, math.inf)):
+            idx = cols[change]
+            if len(idx):
+                self.h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), np.full(len(idx), upper))
+        self.forbidden, self.held = forbidden, hit
+
+    def flat(self, arcs: frozenset[Arc]) -> np.ndarray:
+        """The actions' flat indices into arc_cost's shape (kept per set: a node's FIX row is its
+        parent's plus the actions it fixed, and every node's LP looks its own up)."""
+        ids = self._flat.get(arcs)
+        if ids is None:
+            if len(self._flat) > 4096:
+                self._flat.clear()
+            ids = self._flat[arcs] = np.ravel_multi_index(np.array(sorted(arcs)).T, self.arc_shape)
+        return ids
+
     def set_art_cost(self, cost: float) -> None:
         if cost == self.art_cost:
             return
@@ -274,14 +332,14 @@ class BranchMaster(Master):
         """The pricing's extra cost per action: HiGHS's reduced cost c - A^T y takes -y_r for
         every sortie using an action of row r, once per use (a free row has y_r = 0). Periodic mode:
         (P, N+1, N+1), the cycle's slots (the pricer looks an unrolled slot s up at s mod P)."""
-        if not self.quantities:
+        if not self.quantities and not self.forbidden.any():
             return None
-        n = self.inst.subareas
-        cost = np.zeros((busy_slots(self.inst), n + 1, n + 1))
+        cost = np.zeros(self.arc_shape)
         for q, yr in zip(self.quantities, y):
             if yr != 0.0:
                 for t, a, b in q:
                     cost[t, a, b] -= yr
+        cost.reshape(-1)[self.forbidden] = math.inf  # fixed out of the node: no sortie may take them
         return cost
 
     def art_in_use(self) -> bool:
@@ -372,6 +430,7 @@ class Search:
         parent_basis: bool = True,
         column_cap: float | None = None,
         column_keep: float = 3.0,
+        fixing: bool = False,
     ) -> None:
         self.order, self.strong, self.trial_iterations = order, strong, trial_iterations
         self.clock = clock
@@ -384,6 +443,11 @@ class Search:
         self.pool = pool
         self.column_cap, self.column_keep = column_cap, column_keep  # sorties per master row
         self.purged = 0  # sorties dropped by column management, over every worker
+        self.fixing = fixing  # reduced-cost fixing of actions at every node (Search.fix)
+        self.fixed = 0  # actions fixed out, summed over the nodes that fixed some
+        # The most sorties a schedule with U - 1 UAVs can fly: each keeps a UAV busy 2 + Tc slots
+        # or more (the move out, the move home, the charge) of the P (or T + 1) slots.
+        self.most_sorties = (incumbent.fleet * busy_slots(instance)) // (2 + instance.charge_slots) + 1
         self.n_workers = max(1, int(workers))
         self.workers = [self._worker(0)]  # the others are made when the search runs
         self._local = threading.local()  # which worker this thread is (the caller's: 0)
@@ -563,6 +627,7 @@ class Search:
             columns=max(len(w.master.flights) for w in self.workers),
             message=msg,
             dropped=self.purged,
+            fixed=self.fixed,
         )
 
     def push(self, rows: tuple[BranchRow, ...], bound: int, depth: int, start: SavedBasis | None = None) -> None:
@@ -572,10 +637,13 @@ class Search:
             heapq.heappush(me.heap, _Node(bound, -depth, -self.count, rows, start, me.index))
             self.cond.notify_all()
 
-    def node_lp(self, rows: tuple[BranchRow, ...], start: SavedBasis | None = None) -> tuple[float, np.ndarray, bool]:
+    def node_lp(
+        self, rows: tuple[BranchRow, ...], start: SavedBasis | None = None
+    ) -> tuple[float, np.ndarray, bool, tuple[np.ndarray, np.ndarray, np.ndarray | None]]:
         """Column generation under ``rows`` until pricing closes, from the basis ``start`` if
-        given: (LP value, column values, artificials in use). Raises :class:`_NodeOpen` when
-        time runs out first."""
+        given: (LP value, column values, artificials in use, the optimal duals as the pricing
+        takes them: cover duals, busy prices, action costs). Raises :class:`_NodeOpen` when time
+        runs out first."""
         master, inst = self.master, self.inst
         art = float(self.upper)
         master.set_rows(rows, art)
@@ -607,13 +675,13 @@ class Search:
                 master.set_art_cost(art)
                 continue
             x = np.asarray(master.h.getSolution().col_value, dtype=float)
-            return value, x, in_use
+            return value, x, in_use, (pi, w, cost)
 
     def solve_node(self, node: _Node) -> None:
         with self.cond:
             self.nodes += 1
         mine = self.parent_basis and node.owner == self._me().index
-        value, x, in_use = self.node_lp(node.rows, node.start if mine else None)
+        value, x, in_use, duals = self.node_lp(node.rows, node.start if mine else None)
         b = ceil_bound(value)
         bound = max(node.bound, b if b is not None else node.bound)
         if bound >= self.upper:
@@ -631,15 +699,55 @@ class Search:
             if self.upper <= bound:
                 return  # integral: the node's optimum is found
         self.purge()
+        rows = self.fix(node.rows, value, duals) if self.fixing else node.rows
         basis = self.loaded = self.master.save_basis() if self.parent_basis else None
-        row = self.choose(support, node.rows)
+        row = self.choose(support, rows)
         if row is None:
             self.node_mip(node)
             return
         lo, hi = row
         depth = -node.neg_depth + 1
-        self.push((*node.rows, lo), bound, depth, basis)
-        self.push((*node.rows, hi), bound, depth, basis)
+        self.push((*rows, lo), bound, depth, basis)
+        self.push((*rows, hi), bound, depth, basis)
+
+    def fix(
+        self, rows: tuple[BranchRow, ...], value: float, duals: tuple[np.ndarray, np.ndarray, np.ndarray | None]
+    ) -> tuple[BranchRow, ...]:
+        """Reduced-cost fixing: the node's rows for its children, with every action fixed out
+        whose sorties all price above U - 1 - LP at the node's optimal duals.
+
+        For every schedule satisfying the node's rows, F = LP + sum of reduced costs times
+        sorties + the slacks' dual terms, each term >= 0 (docs/formulation.md). A schedule of the
+        subtree with F <= U - 1 takes only sorties of reduced cost <= U - 1 - LP, so an action no
+        such sortie takes is in none of them. One FIX row holds the node's fixed actions, its
+        parent's too."""
+        master = self.master
+        out = self._fixable(value, duals)
+        if out is None:
+            return rows
+        new = out & ~master.forbidden
+        if not new.any():
+            return rows
+        union = np.nonzero(out | master.forbidden)[0]
+        arcs = frozenset(zip(*(a.tolist() for a in np.unravel_index(union, master.arc_shape))))
+        with self.cond:
+            self.fixed += int(new.sum())
+        return (*(r for r in rows if r.what != FIX), BranchRow(FIX, arcs, "<=", 0))
+
+    def _fixable(self, value: float, duals: tuple[np.ndarray, np.ndarray, np.ndarray | None]) -> np.ndarray | None:
+        """The actions (flat) every sortie through which prices above U - 1 - ``value`` at these
+        duals, or None when time ran out. Where some sortie prices below 0 (duals not quite
+        optimal), each of the at most ``self.most_sorties`` sorties of a schedule may take that
+        much off the gap, so the threshold rises by as much."""
+        pi, w, cost = duals
+        try:
+            lb = self.pricer.arc_bounds(pi, w, cost, self.deadline).reshape(-1)
+        except OutOfTimeInPricing:
+            return None
+        finite = lb < math.inf
+        least = float(lb[finite].min()) if finite.any() else 0.0
+        slack = self.most_sorties * max(0.0, -least) + _FIX_TOL
+        return (lb > self.upper - 1 - value + slack) & finite
 
     def purge(self) -> None:
         """Column management: past ``column_cap`` sorties per master row, drop those with the

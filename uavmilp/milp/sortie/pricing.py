@@ -113,6 +113,7 @@ class Pricer:
         # unrolled) P - 1 + the longest sortie that needs pricing minus one.
         self.max_length = None if self.period is None else sortie_length_bound(instance)
         self.last = self.horizon if self.max_length is None else self.horizon + self.max_length - 2
+        self._last: tuple[np.ndarray, np.ndarray, np.ndarray | None, tuple[list[np.ndarray], ...]] | None = None
 
     def chain(self, cover_dual: np.ndarray, deadline: float = math.inf) -> Chain:
         """The best whole-horizon timeline of one UAV: min over chains of sorties of −Σ π covered.
@@ -178,7 +179,8 @@ class Pricer:
         t0 = time.perf_counter()
         ends: list[list[np.ndarray]] = [[], [], [], []]
         stores, labels = self._label(cover_dual, busy_w, deadline, None, None, ends, arc_cost)
-        store_loc, store_par = stores
+        self._last = (cover_dual, busy_w, arc_cost, stores)  # arc_bounds at the same duals reuses them
+        store_loc, store_par = stores[:2]
         end_t, end_i, end_rc, end_loc = ends
         if not end_rc:
             return Pricing(math.inf, (), (), labels, time.perf_counter() - t0)
@@ -200,19 +202,22 @@ class Pricer:
         rcs = tuple(float(erc[i]) for i in chosen)
         return Pricing(min_rc, flights, rcs, labels, time.perf_counter() - t0)
 
-    def _label(
-        self,
-        cover_dual: np.ndarray,
-        busy_w: np.ndarray,
-        deadline: float,
-        ready: np.ndarray | None,
-        came: list[tuple[int, int, int]] | None,
-        ends: list[list[np.ndarray]] | None = None,
-        arc_cost: np.ndarray | None = None,
-    ) -> tuple[tuple[list[np.ndarray], list[np.ndarray]], int]:
-        """The labelling pass over time. ``ready`` None: every departure starts at cost w_t and the
-        sorties ending in each slot go to ``ends``; else chain mode (:meth:`chain`, w = 0)."""
-        n, horizon, last = self.n, self.horizon, self.last
+    @property
+    def _departs(self) -> int:
+        """Departure slots 0..departs-1: the horizon's, or the period's."""
+        return self.horizon if self.period is None else self.period
+
+    @property
+    def _covers(self) -> range:
+        """The (unrolled) slots whose covers have rows: 1..T-1, or every slot in periodic mode."""
+        return range(1, self.horizon) if self.period is None else range(self.last + 1)
+
+    def _unrolled(
+        self, cover_dual: np.ndarray, busy_w: np.ndarray, arc_cost: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+        """The prices on the labelling's time axis, and ``tail[t]``: the busy price of the charge
+        slots after a flight home in slot t."""
+        last = self.last
         w = np.asarray(busy_w, dtype=float)
         if self.period is not None:
             # Periodic mode: one time axis unrolled from slot 0, departures in 0..P-1, every slot's
@@ -225,18 +230,36 @@ class Pricer:
                 arc_cost = np.asarray(arc_cost, dtype=float)[ext]
         csum = np.concatenate([[0.0], np.cumsum(w)])
         # Charging after an arrival in slot t keeps the UAV busy in t+1..min(t+Tc, T) (periodic: t+Tc).
-        cap = horizon if self.period is None else last + self.tc
+        cap = self.horizon if self.period is None else last + self.tc
         tail = np.array([csum[min(t + self.tc, cap) + 1] - csum[t + 1] for t in range(last + 1)])
-        departs = horizon if self.period is None else self.period  # departure slots 0..departs-1
-        covers = range(1, horizon) if self.period is None else range(last + 1)
+        return w, cover_dual, arc_cost, tail
+
+    def _label(
+        self,
+        cover_dual: np.ndarray,
+        busy_w: np.ndarray,
+        deadline: float,
+        ready: np.ndarray | None,
+        came: list[tuple[int, int, int]] | None,
+        ends: list[list[np.ndarray]] | None = None,
+        arc_cost: np.ndarray | None = None,
+    ) -> tuple[tuple[list[np.ndarray], ...], int]:
+        """The labelling pass over time: per slot t, the labels at its start (location, parent
+        label, battery, cost so far). ``ready`` None: every departure starts at cost w_t and the
+        sorties ending in each slot go to ``ends``; else chain mode (:meth:`chain`, w = 0)."""
+        n, horizon, last = self.n, self.horizon, self.last
+        w, cover_dual, arc_cost, tail = self._unrolled(cover_dual, busy_w, arc_cost)
+        departs, covers = self._departs, self._covers
         dests = np.arange(1, n + 1)
         store_b: list[np.ndarray] = []
+        store_c: list[np.ndarray] = []
         store_loc: list[np.ndarray] = []
         store_par: list[np.ndarray] = []
         b = np.empty(0)
         c = np.empty(0)
         loc = np.empty(0, dtype=np.int64)
         store_b.append(b)
+        store_c.append(c)
         store_loc.append(loc)
         store_par.append(loc)
         labels = 0
@@ -292,6 +315,8 @@ class Pricer:
             ak = np.concatenate(cand_k)
             ap = np.concatenate(cand_p)
             keep = (ab >= self.floor) & (ab - self.home[ak] >= self.prune)
+            if arc_cost is not None:
+                keep &= ac < math.inf  # an action fixed out of the node (BranchMaster.forbid)
             ab, ac, ak, ap = ab[keep], ac[keep], ak[keep], ap[keep]
             order = np.lexsort((ac, -ab, ak))
             ab, ac, ak, ap = ab[order], ac[order], ak[order], ap[order]
@@ -310,11 +335,85 @@ class Pricer:
             b, c, loc, par = ab[good], ac[good], ak[good], ap[good]
             labels += len(b)
             store_b.append(b)
+            store_c.append(c)
             store_loc.append(loc)
             store_par.append(par)
         if ready is not None and came is not None and ready[horizon] < ready[horizon + 1]:
             ready[horizon + 1], came[horizon + 1] = ready[horizon], (-1, -1, horizon)
-        return (store_loc, store_par), labels
+        return (store_loc, store_par, store_b, store_c), labels
+
+    def arc_bounds(
+        self,
+        cover_dual: np.ndarray,
+        busy_w: np.ndarray,
+        arc_cost: np.ndarray | None = None,
+        deadline: float = math.inf,
+    ) -> np.ndarray:
+        """The least reduced cost of a sortie that takes each action, for reduced-cost fixing.
+
+        A labelling pass forward (:meth:`run`'s labels) and one backward (per slot and location,
+        the Pareto set of (battery needed, cost to the end)) meet at each action. Same arguments
+        as :meth:`run`. Returns an array shaped like ``arc_cost``, (T+1, N+1, N+1) or in periodic
+        mode the cycle's (P, N+1, N+1), the least over every unrolled slot of the cycle's; inf
+        where no sortie takes the action. Batteries are compared with a tolerance above the
+        verifier's, so a value is never above the true least (docs/formulation.md).
+        """
+        last_run = self._last
+        if last_run is not None and all(a is b for a, b in zip(last_run[:3], (cover_dual, busy_w, arc_cost))):
+            stores = last_run[3]  # the forward labels of the pricing run that closed the node's LP
+        else:
+            stores, _ = self._label(cover_dual, busy_w, deadline, None, None, None, arc_cost)
+        store_loc, _, store_b, store_c = stores
+        n, last = self.n, self.last
+        w, pi, cost, tail = self._unrolled(cover_dual, busy_w, arc_cost)
+        if cost is None:
+            cost = np.zeros((last + self.tc + 2, n + 1, n + 1))
+        slack = self.eps + 1e-7 * self.full  # looser than any float rounding: a bound stays a bound
+        out = np.full((last + 1, n + 1, n + 1), math.inf)
+        locs = np.arange(1, n + 1)
+        # One searchsorted per slot over every destination's labels: key = destination * gap + need.
+        gap = 4.0 * (self.full + float(np.max(self.step)) + 1.0)
+        # The backward labels at the start of slot t + 1, grouped by destination 1..N: needs
+        # ascending, costs strictly descending within each.
+        need_n, cost_n, dst_n = np.empty(0), np.empty(0), np.empty(0, dtype=np.int64)
+        for t in range(last, -1, -1):
+            if time.perf_counter() > deadline:
+                raise OutOfTimeInPricing
+            home = w[t] + tail[t] + cost[t, 1:, 0]  # per location 1..N, flying home in slot t
+            base = w[t] + cost[t, 1:, 1:].copy()  # base[i-1, j-1]: slot t's cost of the step i -> j
+            base[locs - 1, locs - 1] = base[locs - 1, locs - 1] - pi[1:, t] if t in self._covers else math.inf
+            b = store_b[t] if t < len(store_b) else np.empty(0)
+            c = store_c[t] if t < len(store_c) else np.empty(0)
+            loc = store_loc[t] if t < len(store_loc) else np.empty(0, dtype=np.int64)
+            if len(b):
+                fly = b - self.move[loc, 0] >= self.floor - slack
+                np.minimum.at(out[t, :, 0], loc[fly], c[fly] + home[loc[fly] - 1])
+            if t == last or not len(need_n):
+                need_n, cost_n, dst_n = self.move[1:, 0], home, locs  # only the flight home from here
+                continue
+            keys = dst_n * gap + need_n
+            if len(b):  # each label's best continuation through each destination j
+                room = b[:, None] - self.step[loc]  # (labels, N)
+                k = np.searchsorted(keys, locs[None, :] * gap + room + slack, side="right") - 1
+                ok = (k >= 0) & (room >= self.floor - slack)
+                ok[ok] = dst_n[k[ok]] == np.broadcast_to(locs, k.shape)[ok]
+                li, jj = np.nonzero(ok)
+                val = c[li] + base[loc[li] - 1, jj] + cost_n[k[li, jj]]
+                np.minimum.at(out[t], (loc[li], jj + 1), val)
+            if t < self._departs:
+                k = np.searchsorted(keys, locs * gap + self.depart_b + slack, side="right") - 1
+                ok = (k >= 0) & (dst_n[np.maximum(k, 0)] == locs)
+                out[t, 0, locs[ok]] = w[t] + cost[t, 0, locs[ok]] + cost_n[k[ok]]
+            # Slot t's backward labels: the flight home, or a step to j and a label of j's.
+            need = np.concatenate([self.move[1:, 0], (self.step[:, dst_n - 1][1:] + need_n).ravel()])
+            total = np.concatenate([home, (base[:, dst_n - 1] + cost_n).ravel()])
+            at = np.concatenate([locs, np.repeat(locs, len(need_n))])
+            need_n, cost_n, dst_n = _pareto_by_location(need, total, at, self.full + slack)
+        if self.period is None:
+            return out
+        cycle = np.full((self.period, n + 1, n + 1), math.inf)
+        np.minimum.at(cycle, np.arange(last + 1) % self.period, out)
+        return cycle
 
     @staticmethod
     def _path(store_loc: list[np.ndarray], store_par: list[np.ndarray], t_end: int, i: int) -> Flight:
@@ -332,6 +431,26 @@ class Pricer:
             here, i, t = prev, p, t - 1
         acts.reverse()
         return Flight(t - 1, t_end, tuple(acts))
+
+
+def _pareto_by_location(
+    need: np.ndarray, cost: np.ndarray, loc: np.ndarray, most: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The backward labels no other at the same location beats on both the battery needed and
+    the cost (needing at most ``most``), grouped by location: needs ascending, costs strictly
+    descending within a group, so the cheapest label needing at most x is the last with need <= x."""
+    keep = (need <= most) & (cost < math.inf)
+    need, cost, loc = need[keep], cost[keep], loc[keep]
+    order = np.lexsort((cost, need, loc))
+    need, cost, loc = need[order], cost[order], loc[order]
+    if not len(cost):
+        return need, cost, loc
+    # A running minimum that starts afresh at each location: each group lies below every earlier one.
+    shift = float(cost.max() - cost.min()) + 1.0
+    lowered = cost - loc * shift
+    good = np.ones(len(cost), dtype=bool)
+    good[1:] = (lowered[1:] < np.minimum.accumulate(lowered)[:-1]) | (loc[1:] != loc[:-1])
+    return need[good], cost[good], loc[good]
 
 
 __all__ = ["RC_TOL", "Chain", "OutOfTimeInPricing", "Pricer", "Pricing", "sortie_length_bound"]
