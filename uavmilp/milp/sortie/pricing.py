@@ -316,22 +316,13 @@ class Pricer:
             ap = np.concatenate(cand_p)
             keep = (ab >= self.floor) & (ab - self.home[ak] >= self.prune)
             if arc_cost is not None:
-                keep &= ac < math.inf  # an action fixed out of the node (BranchMaster.forbid)
+                keep &= ac < math.inf  # an action fixed out of the node (BranchMaster.hold)
             ab, ac, ak, ap = ab[keep], ac[keep], ak[keep], ap[keep]
             order = np.lexsort((ac, -ab, ak))
             ab, ac, ak, ap = ab[order], ac[order], ak[order], ap[order]
             # Pareto filter within each destination: keep a label only if it is cheaper than every
             # label with at least its battery (sorted by battery descending, cost ascending).
-            good = np.zeros(len(ab), dtype=bool)
-            bounds = np.searchsorted(ak, np.arange(1, n + 2))
-            for k in range(n):
-                lo, hi = bounds[k], bounds[k + 1]
-                if lo == hi:
-                    continue
-                seg = ac[lo:hi]
-                run_min = np.minimum.accumulate(seg)
-                good[lo] = True
-                good[lo + 1 : hi] = seg[1:] < run_min[:-1]
+            good = _cheaper_than_before(ac, ak, n)
             b, c, loc, par = ab[good], ac[good], ak[good], ap[good]
             labels += len(b)
             store_b.append(b)
@@ -408,7 +399,7 @@ class Pricer:
             need = np.concatenate([self.move[1:, 0], (self.step[:, dst_n - 1][1:] + need_n).ravel()])
             total = np.concatenate([home, (base[:, dst_n - 1] + cost_n).ravel()])
             at = np.concatenate([locs, np.repeat(locs, len(need_n))])
-            need_n, cost_n, dst_n = _pareto_by_location(need, total, at, self.full + slack)
+            need_n, cost_n, dst_n = _pareto_by_location(need, total, at, n, self.full + slack)
         if self.period is None:
             return out
         cycle = np.full((self.period, n + 1, n + 1), math.inf)
@@ -434,7 +425,7 @@ class Pricer:
 
 
 def _pareto_by_location(
-    need: np.ndarray, cost: np.ndarray, loc: np.ndarray, most: float
+    need: np.ndarray, cost: np.ndarray, loc: np.ndarray, n: int, most: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The backward labels no other at the same location beats on both the battery needed and
     the cost (needing at most ``most``), grouped by location: needs ascending, costs strictly
@@ -443,14 +434,23 @@ def _pareto_by_location(
     need, cost, loc = need[keep], cost[keep], loc[keep]
     order = np.lexsort((cost, need, loc))
     need, cost, loc = need[order], cost[order], loc[order]
-    if not len(cost):
-        return need, cost, loc
-    # A running minimum that starts afresh at each location: each group lies below every earlier one.
-    shift = float(cost.max() - cost.min()) + 1.0
-    lowered = cost - loc * shift
-    good = np.ones(len(cost), dtype=bool)
-    good[1:] = (lowered[1:] < np.minimum.accumulate(lowered)[:-1]) | (loc[1:] != loc[:-1])
+    good = _cheaper_than_before(cost, loc, n)
     return need[good], cost[good], loc[good]
+
+
+def _cheaper_than_before(cost: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
+    """Labels sorted by group (1..n), then best resource first, then cost: the mask of those
+    cheaper than every label before them in their group (the Pareto front of each group)."""
+    good = np.zeros(len(cost), dtype=bool)
+    bounds = np.searchsorted(group, np.arange(1, n + 2))
+    for k in range(n):
+        lo, hi = bounds[k], bounds[k + 1]
+        if lo == hi:
+            continue
+        seg = cost[lo:hi]
+        good[lo] = True
+        good[lo + 1 : hi] = seg[1:] < np.minimum.accumulate(seg)[:-1]
+    return good
 
 
 __all__ = ["RC_TOL", "Chain", "OutOfTimeInPricing", "Pricer", "Pricing", "sortie_length_bound"]
