@@ -486,7 +486,8 @@ def test_a_periodic_node_solution_is_decoded_verified_and_becomes_the_incumbent(
     inst = generate("random", n=2, seed=1, horizon=6, mode="periodic")
     warm = _warm(inst)
     assert warm is not None and warm.fleet == 5
-    out = Sortie(threads=1).solve(
+    # No dive: it finds the 4 at the root (tests/milp/test_sortie_dive.py), and this is about the nodes.
+    out = Sortie(threads=1, periodic_dive_share=0.0).solve(
         inst, fleet_bound=combinatorial_bound(inst) or 1, warm=warm, time_limit_s=20, progress=silent()
     )
     assert out.root_bound == 4 and out.tree_closed and out.bound == 4 and out.nodes >= 1

@@ -129,10 +129,10 @@ def test_periodic_search_options_are_checked():
         Sortie(branch_mip_share=-0.1)
 
 
-@pytest.mark.parametrize(("mode", "horizon", "seed", "share"), [("periodic", 8, 2, 0.05), ("horizon", 14, 1, 0.5)])
+@pytest.mark.parametrize(("mode", "horizon", "seed", "share"), [("periodic", 8, 2, 0.05), ("horizon", 14, 1, 0.25)])
 def test_the_root_mip_gets_its_modes_share_of_the_time_left(monkeypatch, mode, horizon, seed, share):
-    """Periodic mode: 5 % of the time left for the root's restricted master MIP, horizon mode half
-    (random-3-s2-P8 and random-3-s1-T14: both have a gap of one at the root)."""
+    """Periodic mode: 5 % of the time left (after the dive) for the root's restricted master MIP,
+    horizon mode a quarter (random-3-s2-P8 and random-3-s1-T14: both have a gap of one at the root)."""
     import uavmilp.milp.sortie as sortie
 
     got: list[float] = []

@@ -194,6 +194,9 @@ def _own_search(
     if out.nodes:
         tree = "closed" if out.tree_closed else f"open ({out.open_nodes} open nodes)"
         what += f"; branch-and-price: {out.nodes} nodes, tree {tree}"
+    if out.dive_lps:
+        found = "no better schedule" if out.dive_fleet is None else f"a schedule with {out.dive_fleet} UAVs"
+        what += f"; the dive before the search: {out.dive_lps} LPs, {found}"
     stats = dataclasses.replace(
         stats,
         lp_bound=out.root_bound,
@@ -227,7 +230,8 @@ def _own_bound(run: _Run, out: Any, bound: int) -> tuple[int, BoundSource, tuple
     and the proof step of its closed tree."""
     if out.bound is None or out.bound <= bound or not run.trusted:
         return bound, BoundSource.COMBINATORIAL, ()
-    if out.tree_closed and out.search_fleet is not None and out.bound >= out.search_fleet:
+    # A tree closed without a node (the dive met the root bound) proves no more than the root LP.
+    if out.tree_closed and out.nodes and out.search_fleet is not None and out.bound >= out.search_fleet:
         # The closed branch-and-price tree is a proof that one UAV fewer than its incumbent is not
         # enough, as a descent step is (uavmilp.milp.sortie.branch).
         step = ProofStep(

@@ -63,12 +63,17 @@ from .profile import time_profile_duals
 # exact-scale run proved 31 of the 36 periodic rows with at most 9 subareas, at 5 % 32, none lost
 # and none slower by more than noise: the tree finds the better schedules there (docs/formulation.md).
 PERIODIC_MIP_SHARE = 0.05
+# Horizon mode: a quarter of the time left after the dive (docs/formulation.md, "Diving (0.11)"):
+# at half, grid-3x3-T48 stayed open; without it, too, as the dive found no better schedule there.
+HORIZON_MIP_SHARE = 0.25
 # Column management in the periodic search (sorties per master row): past 7 per row, down to 3.
 # Without it a master grew from 2,489 sorties to 8,555 in 220 nodes of grid-3x3-P36 and its node LPs
 # slowed with it: 200 nodes took 41.5 s without and 26.9 s with (docs/formulation.md, "Column
 # management and direct LP runs").
 COLUMN_CAP = 7.0
 COLUMN_KEEP = 3.0
+# The dive before the search (Search.dive): at most this share of the time left.
+DIVE_SHARE = 0.25
 
 
 @dataclass(frozen=True)
@@ -81,6 +86,7 @@ class ModeOptions:
     parent_basis: bool
     column_cap: float | None
     fixing: bool
+    dive_share: float
 
 
 @dataclass(frozen=True)
@@ -127,6 +133,9 @@ class SortieOutcome:
         The question the closed tree answered no to is ``search_fleet - 1`` UAVs (None: no search).
     root_bound
         The column generation's own bound (``bound`` before the search).
+    dive_lps, dive_fleet
+        LPs of the dive before the search (0: none), and the fleet of the better verified
+        schedule it found (None: none).
     """
 
     schedule: Schedule | None
@@ -151,6 +160,8 @@ class SortieOutcome:
     branch_s: float = 0.0
     search_fleet: int | None = None
     root_bound: int | None = None
+    dive_lps: int = 0
+    dive_fleet: int | None = None
 
 
 class Sortie:
@@ -213,6 +224,10 @@ class Sortie:
         action every sortie through which prices above U - 1 - LP at the node's optimal duals is
         in no schedule of the node's subtree with fewer UAVs than the incumbent, and is fixed
         out of it (:meth:`~uavmilp.milp.sortie.branch.Search.fix`).
+    dive_share, periodic_dive_share
+        Before the search, a dive with pricing at its root (a primal heuristic:
+        :meth:`~uavmilp.milp.sortie.branch.Search.dive`) gets at most this share of the time
+        left, in horizon and in periodic mode (0: no dive).
     """
 
     name = "sortie"
@@ -237,7 +252,7 @@ class Sortie:
         time_profile: bool = True,
         branch: bool = True,
         node_limit: int | None = None,
-        branch_mip_share: float = 0.5,
+        branch_mip_share: float = HORIZON_MIP_SHARE,
         periodic_branch_mip_share: float = PERIODIC_MIP_SHARE,
         parent_basis: bool = False,
         periodic_parent_basis: bool = True,
@@ -253,6 +268,8 @@ class Sortie:
         column_keep: float = COLUMN_KEEP,
         fixing: bool = True,
         periodic_fixing: bool = True,
+        dive_share: float = DIVE_SHARE,
+        periodic_dive_share: float = DIVE_SHARE,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
         self.farley_every = farley_every
@@ -270,7 +287,12 @@ class Sortie:
         self.time_profile = time_profile
         self.branch = branch
         self.node_limit = node_limit
-        shares = (("branch_mip_share", branch_mip_share), ("periodic_branch_mip_share", periodic_branch_mip_share))
+        shares = (
+            ("branch_mip_share", branch_mip_share),
+            ("periodic_branch_mip_share", periodic_branch_mip_share),
+            ("dive_share", dive_share),
+            ("periodic_dive_share", periodic_dive_share),
+        )
         for name, share in shares:
             if not 0.0 <= share <= 1.0:
                 raise InputError(name, share, "must be a share of the time left, from 0 to 1")
@@ -301,6 +323,7 @@ class Sortie:
                 raise InputError(name, cap, f"must exceed column_keep ({column_keep}), or be None")
         self.column_cap, self.periodic_column_cap, self.column_keep = column_cap, periodic_column_cap, column_keep
         self.fixing, self.periodic_fixing = fixing, periodic_fixing
+        self.dive_share, self.periodic_dive_share = dive_share, periodic_dive_share
 
     def mode_options(self, instance: SlottedInstance) -> ModeOptions:
         """The search options of the instance's mode (each has a horizon and a periodic value)."""
@@ -312,6 +335,7 @@ class Sortie:
                 self.periodic_parent_basis,
                 self.periodic_column_cap,
                 self.periodic_fixing,
+                self.periodic_dive_share,
             )
         return ModeOptions(
             self.branch_order,
@@ -320,6 +344,7 @@ class Sortie:
             self.parent_basis,
             self.column_cap,
             self.fixing,
+            self.dive_share,
         )
 
     def unsupported(self, instance: SlottedInstance, params: Any = None) -> str | None:
@@ -401,6 +426,7 @@ class _Run:
         self.master: Master | None = None
         self.schedule: Schedule | None = None
         self.mip_fleet: int | None = None
+        self.mip_ran = False  # the restricted master MIP has run (integer)
         self.message = ""
         self.warm_flights: list[Flight] = [] if warm is None else flights_of(warm)
         self.search: SearchOutcome | None = None
@@ -419,15 +445,22 @@ class _Run:
             self.generate()
             if self.met:
                 pass  # the warm start is optimal
-            elif self.left() > 0 and self.form.mip:
-                self.integer()
-            else:
+            elif self.left() <= 0:
                 self.message = self.message or "time limit"
-            if not self.met and self.branches and self.left() > 0:
-                self.branch_and_price()
+            else:
+                # When the search starts from the warm schedule, the restricted master MIP runs after
+                # its dive (branch_and_price); otherwise first, and it may give the search its incumbent.
+                dives = self.branches and self.warm is not None and (self.bound() or self.fleet_bound) < self.warm.fleet
+                if self.form.mip and not dives:
+                    self.integer()
+                if self.branches and self.left() > 0:
+                    self.branch_and_price()
         except KeyboardInterrupt:
             if self.searching is not None:
+                if self.schedule is not None:
+                    self.searching.offer(self.schedule)  # a MIP schedule the search has not seen yet
                 self.search = self.searching.finish(interrupted=True)
+                self.schedule = self.search.schedule
             return self.outcome(f"interrupted after {self.iterations} iterations", interrupted=True)
         if self.search is not None and self.search.interrupted:
             return self.outcome(self.message, interrupted=True)
@@ -467,8 +500,18 @@ class _Run:
             column_cap=mode.column_cap,
             column_keep=self.form.column_keep,
             fixing=mode.fixing,
+            dive_share=mode.dive_share,
         )
-        self.search = self.searching.run()
+        search = self.searching
+        search.dive_first()
+        if self.form.mip and not self.mip_ran and search.upper > root and self.left() > 0:
+            # The restricted master MIP over the root's sorties and the dive's, from the best schedule.
+            assert self.master is not None
+            self.master.add(search.master.flights)
+            self.integer(start=search.incumbent)
+            if self.schedule is not None:
+                search.offer(self.schedule)  # the verifier's call: the incumbent only if it is better
+        self.search = search.run()
         self.searching = None
         self.schedule = self.search.schedule
         self.message = (self.message + "; " if self.message else "") + self.search.message
@@ -714,11 +757,16 @@ class _Run:
         assert self.master is not None
         self.master.add([f for f in g.flights if reduced_cost(self.inst, f, pi_out, w_out) < -RC_TOL])
 
-    def integer(self) -> None:
-        """The restricted master as a MIP (columns integral), started from the warm schedule."""
+    def integer(self, start: Schedule | None = None) -> None:
+        """The restricted master as a MIP (columns integral), started from ``start`` (by default
+        the warm schedule)."""
         master = self.master
         if master is None or not master.flights:
             return
+        self.mip_ran = True
+        start = self.warm if start is None else start
+        start_flights = [] if start is None else flights_of(start)
+        master.add(start_flights)  # a schedule found by the search may fly sorties the master lacks
         h = master.h
         cols = master.columns
         h.changeColsIntegrality(cols, np.arange(cols, dtype=np.int32), np.ones(cols, dtype=np.uint8))
@@ -727,12 +775,12 @@ class _Run:
             h.changeColsBounds(len(art), art, np.zeros(len(art)), np.zeros(len(art)))
         low = max(self.fleet_bound, self.bound() or 0)
         h.changeColBounds(0, float(low), math.inf)
-        if self.warm is not None and self.warm_flights:
+        if start is not None and start_flights:
             x = np.zeros(cols)
             index = {(f.depart, f.actions): k + 1 + len(master.artificial) for k, f in enumerate(master.flights)}
-            for f in self.warm_flights:
+            for f in start_flights:
                 x[index[(f.depart, f.actions)]] += 1
-            x[0] = max(float(self.warm.fleet), float(low))
+            x[0] = max(float(start.fleet), float(low))
             set_start(h, x)
         t = time.perf_counter()
         with self.progress.phase("sortie MIP", f"restricted master over {len(master.flights)} sorties"):
@@ -790,6 +838,8 @@ class _Run:
             branch_s=0.0 if self.search is None else self.search.seconds,
             search_fleet=None if self.search is None else self.search.schedule.fleet,
             root_bound=self.bound(root=True),
+            dive_lps=0 if self.search is None else self.search.dive_lps,
+            dive_fleet=None if self.search is None else self.search.dive_fleet,
         )
 
 

@@ -75,6 +75,9 @@ TRIAL_ITERATIONS: int | None = None
 # is fixed out of the node's subtree (a margin far above HiGHS's 1e-9 tolerances).
 _FIX_TOL = 1e-5
 FIX = "fix"  # the BranchRow of actions fixed out by reduced cost (not a row of the master: column bounds)
+# The dive rounds up every fractional sortie within this of its ceiling at once (and the nearest
+# one alone when none is).
+_DIVE_ROUND = 0.25
 _NODE_MIP_SHARE = 0.25  # of the time left, for the restricted master MIP of a node with integral flows
 
 
@@ -128,6 +131,11 @@ class SearchOutcome:
         Sorties column management dropped from the masters (some may have been priced again).
     fixed
         Actions reduced-cost fixing fixed out, summed over the nodes that fixed some.
+    dive_lps, dive_fleet
+        LPs the dive before the search solved (0: no dive), and the fleet of the verified
+        schedule it found (None: none better than the incumbent it started from).
+    failed
+        Nodes left open because HiGHS ended their LP short of optimal twice with time left.
     message
         What happened, one sentence.
     """
@@ -143,6 +151,9 @@ class SearchOutcome:
     message: str
     dropped: int = 0
     fixed: int = 0
+    dive_lps: int = 0
+    dive_fleet: int | None = None
+    failed: int = 0
 
 
 class BranchMaster(Master):
@@ -400,6 +411,11 @@ class _NodeOpen(Exception):
     """The node's LP did not finish in time: it stays open at its inherited bound."""
 
 
+class _NodeFailed(_NodeOpen):
+    """HiGHS stopped the node's LP short of optimal with time left, twice (the second time from a
+    cleared solver): the node stays open at its inherited bound and the search goes on."""
+
+
 class Search:
     """One branch-and-price search (its state, so an interrupt can return what it has).
 
@@ -431,6 +447,7 @@ class Search:
         column_cap: float | None = None,
         column_keep: float = 3.0,
         fixing: bool = False,
+        dive_share: float = 0.0,
     ) -> None:
         self.order, self.strong, self.trial_iterations = order, strong, trial_iterations
         self.clock = clock
@@ -445,6 +462,11 @@ class Search:
         self.purged = 0  # sorties dropped by column management, over every worker
         self.fixing = fixing  # reduced-cost fixing of actions at every node (Search.fix)
         self.fixed = 0  # actions fixed out, summed over the nodes that fixed some
+        self.dive_share = dive_share  # of the time left, for the dive before the search (Search.dive)
+        self.dived = 0  # LPs the dive solved
+        self.dive_done = False
+        self.dive_fleet: int | None = None  # the fleet of the better schedule the dive found
+        self.failed = 0  # nodes left open because HiGHS failed on their LP (_NodeFailed)
         # The most sorties a schedule with U - 1 UAVs can fly: each keeps a UAV busy 2 + Tc slots
         # or more (the move out, the move home, the charge) of the P (or T + 1) slots.
         self.most_sorties = (incumbent.fleet * busy_slots(instance)) // (2 + instance.charge_slots) + 1
@@ -454,7 +476,8 @@ class Search:
         self.cond = threading.Condition()  # guards the heaps, the counters and the incumbent
         self.stop = False  # a worker ran out of time or was interrupted: every worker ends
         self.interrupted = False
-        self.stuck: list[int] = []  # bounds of nodes left open because nothing more splits them
+        # Bounds of nodes left open without a verdict: nothing more splits them, or HiGHS failed on their LP.
+        self.stuck: list[int] = []
         self.nodes = 0
         self.count = 0
         self.t0 = time.perf_counter()
@@ -499,8 +522,9 @@ class Search:
     def upper(self) -> int:
         return self.incumbent.fleet
 
-    def left(self) -> float:
-        return -1.0 if self.stop else time_left(self.deadline, self.clock)
+    def left(self, deadline: float | None = None) -> float:
+        """Seconds to ``deadline`` (the search's by default); -1 once the search has stopped."""
+        return -1.0 if self.stop else time_left(self.deadline if deadline is None else deadline, self.clock)
 
     def bound(self) -> int:
         """The least bound over open nodes (those being solved included), or the incumbent."""
@@ -516,6 +540,11 @@ class Search:
     def run(self) -> SearchOutcome:
         """Solve nodes until the tree closes, time runs out or the node limit is reached; with
         ``workers`` above one, that many threads, each with its own master LP, share the tree."""
+        try:
+            self.dive_first()
+        except KeyboardInterrupt:
+            self._halt(interrupted=True)
+            return self.finish(True)
         self.workers += [self._worker(i) for i in range(len(self.workers), self.n_workers)]
         # Every worker in a thread of its own, the caller's too: each gets a HiGHS thread scheduler
         # of its own for its node LPs (uavmilp.milp.highs.run_here), and the caller catches Ctrl-C.
@@ -532,6 +561,22 @@ class Search:
                 except KeyboardInterrupt:  # Ctrl-C reaches the calling thread: every worker ends
                     self._halt(interrupted=True)
         return self.finish(self.interrupted)
+
+    def dive_first(self) -> None:
+        """The dive before the search (:meth:`dive`), with ``dive_share`` of the time left, once:
+        :meth:`run` calls it if nobody has."""
+        if self.dive_done:
+            return
+        self.dive_done = True
+        if self.dive_share <= 0 or self.root_bound >= self.upper:
+            return
+        left = self.left()
+        seconds = self.dive_share * left if math.isfinite(left) else math.inf
+        before, t = self.upper, time.perf_counter()
+        self.dived = self.dive(seconds)
+        self.dive_fleet = self.upper if self.upper < before else None
+        found = f"a schedule with {self.upper} UAVs" if self.upper < before else "no better schedule"
+        self.progress.say(f"dive: {found} after {self.dived} LPs, {time.perf_counter() - t:.1f} s")
 
     def _halt(self, interrupted: bool) -> None:
         with self.cond:
@@ -552,6 +597,13 @@ class Search:
                     continue  # the incumbent improved past it
                 try:
                     self.solve_node(node)
+                except _NodeFailed:
+                    with self.cond:
+                        self.stuck.append(node.bound)
+                        self.failed += 1
+                        me.current = None
+                        self.cond.notify_all()
+                    continue
                 except _NodeOpen:
                     with self.cond:
                         heapq.heappush(me.heap, node)
@@ -608,13 +660,15 @@ class Search:
         elif self.stuck and not waiting:
             msg = (
                 f"branch-and-price: {len(self.stuck)} nodes with integral flows but no integer master "
-                f"solution at their bound stay open after {self.nodes} nodes, bound {bound}"
+                f"solution at their bound (or a failed LP) stay open after {self.nodes} nodes, bound {bound}"
             )
         else:
             msg = (
                 f"branch-and-price stopped (time or node limit) after {self.nodes} nodes, "
                 f"{open_nodes} open, bound {bound}"
             )
+        if self.failed:
+            msg += f" ({self.failed} node LPs failed in HiGHS and stay open)"
         self.progress.say(msg)
         return SearchOutcome(
             schedule=self.incumbent,
@@ -628,6 +682,9 @@ class Search:
             message=msg,
             dropped=self.purged,
             fixed=self.fixed,
+            dive_lps=self.dived,
+            dive_fleet=self.dive_fleet,
+            failed=self.failed,
         )
 
     def push(self, rows: tuple[BranchRow, ...], bound: int, depth: int, start: SavedBasis | None = None) -> None:
@@ -638,30 +695,40 @@ class Search:
             self.cond.notify_all()
 
     def node_lp(
-        self, rows: tuple[BranchRow, ...], start: SavedBasis | None = None
+        self, rows: tuple[BranchRow, ...], start: SavedBasis | None = None, deadline: float | None = None
     ) -> tuple[float, np.ndarray, bool, tuple[np.ndarray, np.ndarray, np.ndarray | None]]:
         """Column generation under ``rows`` until pricing closes, from the basis ``start`` if
         given: (LP value, column values, artificials in use, the optimal duals as the pricing
         takes them: cover duals, busy prices, action costs). Raises :class:`_NodeOpen` when time
-        runs out first."""
+        runs out first (the search's deadline, or an earlier ``deadline``)."""
         master, inst = self.master, self.inst
+        deadline = self.deadline if deadline is None else min(deadline, self.deadline)
         art = float(self.upper)
         master.set_rows(rows, art)
         if start is not None and start is not self.loaded:
             master.restore_basis(start)
         self.loaded = None
+        retried = False
         while True:
-            left = self.left()
+            left = self.left(deadline)
             if left <= 0:
                 raise _NodeOpen
             lp = master.solve_lp(left)
             if lp is None:
-                raise _NodeOpen
+                if self.left(deadline) <= 0:
+                    raise _NodeOpen
+                if retried:
+                    raise _NodeFailed
+                # HiGHS ended short of optimal with time left (a status kUnknown was seen on
+                # random-9-s3-P36): once more from a cleared solver, without the basis it ended at.
+                retried = True
+                master.h.clearSolver()
+                continue
             value, pi, w = lp
             y = master.branch_duals()
             cost = master.arc_cost(y)
             try:
-                pr = self.pricer.run(pi, w, self.columns_per_iteration, self.deadline, self.per_key, arc_cost=cost)
+                pr = self.pricer.run(pi, w, self.columns_per_iteration, deadline, self.per_key, arc_cost=cost)
             except OutOfTimeInPricing:
                 raise _NodeOpen from None
             good = [f for f in pr.flights if reduced_cost_at(inst, f, pi, w, cost) < -RC_TOL]
@@ -876,6 +943,64 @@ class Search:
         if self.upper > node.bound:
             with self.cond:
                 self.stuck.append(node.bound)
+
+    def dive(self, seconds: float, discrepancies: int = 3) -> int:
+        """Primal heuristic before the search: a dive with pricing at the root (price-and-dive,
+        docs/formulation.md "Diving (0.11)"). Round up the fractional sorties within
+        ``_DIVE_ROUND`` of their ceiling (or the nearest one) by raising their columns' lower
+        bounds, price the LP again, and go on until the LP is integral (a schedule, offered to the
+        verifier). When its value rounds up to the incumbent's fleet, the last rounding is undone
+        and its columns are held at 0 instead, at most ``discrepancies`` times. Nothing it does
+        bounds anything: the column bounds are lifted and the root's basis is restored when it
+        ends. Returns the LPs it solved."""
+        deadline = time.perf_counter() + max(0.0, seconds)
+        master, h = self.master, self.master.h
+        rows = self.heap[0].rows  # the root's
+        stack: list[np.ndarray] = []  # the HiGHS columns of each rounding, in order
+        changed: set[int] = set()
+        root: SavedBasis | None = None
+        lps = 0
+        try:
+            while self.left(deadline) > 0:
+                try:
+                    value, x, in_use, _ = self.node_lp(rows, deadline=deadline)
+                except _NodeOpen:
+                    break
+                lps += 1
+                root = root or master.save_basis()
+                b = ceil_bound(value)
+                if in_use or b is None or b >= self.upper:
+                    # No schedule with fewer UAVs than the incumbent under these roundings.
+                    if not stack or discrepancies <= 0:
+                        break
+                    discrepancies -= 1
+                    last = stack.pop()
+                    h.changeColsBounds(len(last), last, np.zeros(len(last)), np.zeros(len(last)))
+                    continue
+                cols = np.asarray(master.flight_cols, dtype=np.int64)
+                xs = x[cols]
+                frac = xs - np.floor(xs)
+                open_ = (frac > _INT_TOL) & (frac < 1.0 - _INT_TOL)
+                if not open_.any():
+                    chosen = [f for f, v in zip(master.flights, xs) for _ in range(round(v))]
+                    self.offer(decode(self.inst, chosen))
+                    break
+                up = np.flatnonzero(open_ & (frac >= 1.0 - _DIVE_ROUND))
+                if not len(up):
+                    up = np.array([int(np.argmax(np.where(open_, frac, -1.0)))])
+                idx = cols[up].astype(np.int32)
+                h.changeColsBounds(len(idx), idx, np.ceil(xs[up]), np.full(len(idx), math.inf))
+                stack.append(idx)
+                changed.update(idx.tolist())
+        finally:
+            if changed:
+                idx = np.array(sorted(changed), dtype=np.int32)
+                held = master.held[np.searchsorted(np.asarray(master.flight_cols), idx)]
+                h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), np.where(held, 0.0, math.inf))
+            if root is not None:
+                master.restore_basis(root)
+            self.loaded = None
+        return lps
 
     def offer(self, schedule: Schedule) -> None:
         """A decoded integer solution: the incumbent if the verifier accepts it and it is better."""

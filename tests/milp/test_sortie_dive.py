@@ -1,0 +1,129 @@
+"""The dive before the sortie search, and node LPs that HiGHS fails on.
+
+The dive is a primal heuristic: it may only ever improve the incumbent with a verified schedule,
+and it must leave the master as it found it (column bounds and root LP value), so that the search
+after it bounds exactly what it bounded before. A node LP that HiGHS ends short of optimal with
+time left is tried once more from a cleared solver; if that fails too, the node stays open and
+the other nodes are still solved."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uavmilp import InputError, SlottedInstance, verify
+from uavmilp.generate import generate
+from uavmilp.milp.sortie import Sortie
+from uavmilp.milp.sortie.branch import Search
+
+from .test_sortie_branch import _gap, _search
+
+
+def _dive_gap() -> SlottedInstance:
+    """Horizon, T = 12: the spares schedule flies 6 UAVs, the sortie root bound is 5, and the
+    dive finds a 5-UAV schedule (so 5 is optimal)."""
+    return generate("random", n=3, seed=5, horizon=12)
+
+
+def _periodic_small() -> SlottedInstance:
+    """Periodic, P = 6: the spares schedule flies 5 UAVs, the optimum is 4 (the aggregated model
+    proves it)."""
+    return generate("random", n=2, seed=1, horizon=6, mode="periodic")
+
+
+def _bounds(search: Search) -> tuple[np.ndarray, np.ndarray]:
+    lp = search.master.h.getLp()
+    cols = search.master.flight_cols
+    return np.asarray(lp.col_lower_)[cols], np.asarray(lp.col_upper_)[cols]
+
+
+@pytest.mark.parametrize("make", [_dive_gap, _periodic_small, _gap])
+def test_the_dive_leaves_the_master_as_it_found_it(make):
+    inst = make()
+    search = _search(inst)
+    before, _, _, _ = search.node_lp(())
+    lps = search.dive(30.0)
+    assert lps >= 1
+    lower, upper = _bounds(search)
+    assert np.all(lower == 0.0) and np.all(upper == math.inf)
+    after, _, _, _ = search.node_lp(())
+    assert after == pytest.approx(before, abs=1e-7)
+
+
+def test_the_dive_finds_a_verified_schedule_at_the_root_bound():
+    inst = _dive_gap()
+    search = _search(inst)
+    assert search.upper == 6 and search.root_bound == 5
+    search.dive(30.0)
+    assert search.upper == 5 and verify(inst, search.incumbent).ok
+
+
+def test_a_search_whose_dive_meets_the_root_bound_closes_without_a_node():
+    inst = _dive_gap()
+    search = _search(inst, dive_share=0.5)
+    got = search.run()
+    assert got.closed and got.bound == 5 and got.schedule.fleet == 5 and verify(inst, got.schedule).ok
+    assert got.nodes == 0 and got.dive_lps == search.dived >= 1 and got.dive_fleet == 5
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_search_with_a_dive_proves_the_same_optimum(workers):
+    inst = _periodic_small()
+    search = _search(inst, dive_share=0.25, workers=workers)
+    got = search.run()
+    assert got.dive_lps >= 1 and got.dive_fleet in (None, 4)
+    assert got.closed and got.bound == 4 and got.schedule.fleet == 4 and verify(inst, got.schedule).ok
+
+
+def test_a_dive_with_no_time_solves_nothing_and_keeps_the_incumbent():
+    search = _search(_dive_gap())
+    assert search.dive(0.0) == 0 and search.upper == 6
+
+
+def test_the_dive_is_on_by_default_in_both_modes_and_its_share_is_checked():
+    form = Sortie()
+    assert form.mode_options(_periodic_small()).dive_share > 0 and form.mode_options(_gap()).dive_share > 0
+    assert Sortie(dive_share=0.0).mode_options(_gap()).dive_share == 0.0
+    for field in ("dive_share", "periodic_dive_share"):
+        with pytest.raises(InputError, match=field):
+            Sortie(**{field: 1.5})
+
+
+def _failing(search: Search, when) -> list[int]:
+    """Make the master's LP fail (None, as for a status other than optimal) whenever ``when()``;
+    returns the list the failures are counted in."""
+    master = search.master
+    solve_lp = master.solve_lp
+    failures: list[int] = []
+
+    def flaky(time_limit_s, *args, **kw):
+        if when():
+            failures.append(search.nodes)
+            return None
+        return solve_lp(time_limit_s, *args, **kw)
+
+    master.solve_lp = flaky
+    return failures
+
+
+def test_a_node_lp_that_fails_once_is_solved_again_from_a_cleared_solver():
+    inst = _gap()
+    search = _search(inst)
+    want, _, _, _ = search.node_lp(())
+    calls = iter([True])
+    failures = _failing(search, lambda: next(calls, False))
+    got, _, _, _ = search.node_lp(())
+    assert failures == [0] and got == pytest.approx(want, abs=1e-7)
+
+
+def test_a_node_lp_that_keeps_failing_leaves_its_node_open_and_the_search_goes_on():
+    inst = _gap()
+    search = _search(inst)
+    failures = _failing(search, lambda: search.nodes == 2)
+    got = search.run()
+    assert failures == [2, 2]  # the node's LP, and the retry
+    assert got.failed == search.failed == 1 and search.nodes > 2  # the other nodes were still solved
+    assert not got.closed and got.open_nodes >= 1 and got.bound <= 6
+    assert "failed in HiGHS" in got.message
