@@ -13,10 +13,11 @@ import math
 import numpy as np
 import pytest
 
-from uavmilp import InputError, SlottedInstance, verify
+from uavmilp import InputError, SlottedInstance, solve, verify
 from uavmilp.generate import generate
 from uavmilp.milp.sortie import Sortie
 from uavmilp.milp.sortie.branch import Search
+from uavmilp.progress import silent
 
 from .test_sortie_branch import _gap, _search
 
@@ -44,8 +45,10 @@ def test_the_dive_leaves_the_master_as_it_found_it(make):
     inst = make()
     search = _search(inst)
     before, _, _, _ = search.node_lp(())
+    root_sorties = list(search.master.flights)
     lps = search.dive(30.0)
     assert lps >= 1
+    assert search.master.flights == root_sorties  # the dive's own sorties are dropped
     lower, upper = _bounds(search)
     assert np.all(lower == 0.0) and np.all(upper == math.inf)
     after, _, _, _ = search.node_lp(())
@@ -127,3 +130,39 @@ def test_a_node_lp_that_keeps_failing_leaves_its_node_open_and_the_search_goes_o
     assert got.failed == search.failed == 1 and search.nodes > 2  # the other nodes were still solved
     assert not got.closed and got.open_nodes >= 1 and got.bound <= 6
     assert "failed in HiGHS" in got.message
+
+
+def test_the_root_mip_runs_after_the_dive_from_the_search_incumbent(monkeypatch):
+    """With a warm start the search dives first, and when the dive found nothing better the
+    restricted master MIP starts from the warm schedule; after a dive that found a schedule it does
+    not run; without a warm start the MIP runs first, as it gives the search its incumbent."""
+    import uavmilp.milp.sortie as sortie
+
+    seen: list[tuple[str, int | None]] = []
+    dive_first, integer = Search.dive_first, sortie._Run.integer
+
+    def spy_dive(self):
+        seen.append(("dive", self.upper))
+        return dive_first(self)
+
+    def spy_mip(self, start=None):
+        seen.append(("mip", None if start is None else start.fleet))
+        return integer(self, start)
+
+    monkeypatch.setattr(Search, "dive_first", spy_dive)
+    monkeypatch.setattr(sortie._Run, "integer", spy_mip)
+    inst = _gap()
+    warm = solve(inst, "spares").schedule
+    out = Sortie(threads=1, node_limit=1).solve(inst, fleet_bound=1, warm=warm, time_limit_s=60.0, progress=silent())
+    # (Search.run asks for the dive again: it has run, so it does nothing.)
+    assert [what for what, _ in seen][:2] == ["dive", "mip"] and seen[1][1] == warm.fleet == 6
+    assert out.dive_lps >= 1
+    seen.clear()
+    Sortie(threads=1, node_limit=1).solve(inst, fleet_bound=1, warm=None, time_limit_s=60.0, progress=silent())
+    assert [what for what, _ in seen][:1] == ["mip"]
+    seen.clear()
+    better = _dive_gap()
+    out = Sortie(threads=1).solve(
+        better, fleet_bound=1, warm=solve(better, "spares").schedule, time_limit_s=60.0, progress=silent()
+    )
+    assert out.dive_fleet == 5 and "mip" not in [what for what, _ in seen]

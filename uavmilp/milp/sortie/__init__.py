@@ -504,10 +504,11 @@ class _Run:
         )
         search = self.searching
         search.dive_first()
-        if self.form.mip and not self.mip_ran and search.upper > root and self.left() > 0:
-            # The restricted master MIP over the root's sorties and the dive's, from the best schedule.
-            assert self.master is not None
-            self.master.add(search.master.flights)
+        found = search.dive_fleet is not None
+        if self.form.mip and not self.mip_ran and not found and search.upper > root and self.left() > 0:
+            # The dive found nothing better: the restricted master MIP over the root's sorties (with the
+            # dive's it took 8 s against 3.5 s on line-7-T36), from the warm schedule. After a dive that
+            # found one, the MIP took time from the tree (line-8-T48: 58.5 s against 32.4 s without a dive).
             self.integer(start=search.incumbent)
             if self.schedule is not None:
                 search.offer(self.schedule)  # the verifier's call: the incumbent only if it is better

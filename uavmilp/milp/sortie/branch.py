@@ -951,14 +951,15 @@ class Search:
         bounds, price the LP again, and go on until the LP is integral (a schedule, offered to the
         verifier). When its value rounds up to the incumbent's fleet, the last rounding is undone
         and its columns are held at 0 instead, at most ``discrepancies`` times. Nothing it does
-        bounds anything: the column bounds are lifted and the root's basis is restored when it
-        ends. Returns the LPs it solved."""
+        bounds anything: when it ends the column bounds are lifted, the sorties it priced are
+        dropped and the root's basis is restored. Returns the LPs it solved."""
         deadline = time.perf_counter() + max(0.0, seconds)
         master, h = self.master, self.master.h
         rows = self.heap[0].rows  # the root's
         stack: list[np.ndarray] = []  # the HiGHS columns of each rounding, in order
         changed: set[int] = set()
         root: SavedBasis | None = None
+        kept = len(master.flights)  # the root LP's sorties; the dive's own are dropped after it
         lps = 0
         try:
             while self.left(deadline) > 0:
@@ -967,7 +968,8 @@ class Search:
                 except _NodeOpen:
                     break
                 lps += 1
-                root = root or master.save_basis()
+                if root is None:
+                    root, kept = master.save_basis(), len(master.flights)
                 b = ceil_bound(value)
                 if in_use or b is None or b >= self.upper:
                     # No schedule with fewer UAVs than the incumbent under these roundings.
@@ -999,6 +1001,10 @@ class Search:
                 h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), np.where(held, 0.0, math.inf))
             if root is not None:
                 master.restore_basis(root)
+                # The tree starts from the root's sorties alone: with the dive's too, its node LPs
+                # took other paths (line-8-T48 proven in 53.9 s against 32.4 s without a dive).
+                # Each is nonbasic at 0 in the root's basis, so dropping them keeps it.
+                master.drop(np.asarray(master.flight_cols[kept:], dtype=np.int32))
             self.loaded = None
         return lps
 
