@@ -161,3 +161,29 @@ def test_run_here_solves_even_where_this_threads_scheduler_has_another_thread_co
     t.join()
     refused, finished, status = box[0]
     assert refused and finished and status == highspy.HighsModelStatus.kOptimal
+
+
+def test_run_here_solves_a_refused_run_of_an_instance_that_has_run_before():
+    """The refusal leaves the status of the instance's previous run in place (here an iteration
+    limit): run_here must still solve it, not take that stale status for an answer."""
+    second = _tiny_lp(1)
+    box = []
+
+    def stopped() -> None:  # an earlier run of the same instance, stopped at once
+        highs_mod.set_options(second, [("presolve", "off"), ("simplex_iteration_limit", 0)])
+        second.run()
+        box.append(second.getModelStatus())
+
+    def work() -> None:
+        first = _tiny_lp(2)
+        first.run()  # this thread's scheduler now has another thread count than second's
+        highs_mod.set_options(second, [("simplex_iteration_limit", 2**31 - 1)])
+        box.append(highs_mod.run_here(second, Clock()))
+        box.append(second.getModelStatus())
+
+    for target in (stopped, work):
+        t = threading.Thread(target=target)
+        t.start()
+        t.join()
+    assert box[0] == highspy.HighsModelStatus.kIterationLimit
+    assert box[1] is True and box[2] == highspy.HighsModelStatus.kOptimal

@@ -228,9 +228,10 @@ def run_here(h: Any, clock: Clock) -> bool:
     GIL while it runs; its time limit ends the run, and a Ctrl-C takes effect when it returns.
 
     HiGHS's thread scheduler belongs to the thread: one set up for another thread count by an
-    earlier run in this thread refuses the run (an error before any solve). That run goes to a
-    thread of its own instead (:func:`run`)."""
-    if h.run() == _highspy().HighsStatus.kError and h.getModelStatus() == _highspy().HighsModelStatus.kNotset:
+    earlier run in this thread refuses the run (an error before any solve, which leaves the model
+    status of the instance's previous run in place). Any run that errs goes to a thread of its own
+    instead (:func:`run`): a refused one then runs, a failed one fails again."""
+    if h.run() == _highspy().HighsStatus.kError:
         return run(h, clock)
     return True
 

@@ -63,7 +63,7 @@ from .profile import time_profile_duals
 # exact-scale run proved 31 of the 36 periodic rows with at most 9 subareas, at 5 % 32, none lost
 # and none slower by more than noise: the tree finds the better schedules there (docs/formulation.md).
 PERIODIC_MIP_SHARE = 0.05
-# Horizon mode: a quarter of the time left after the dive (docs/formulation.md, "Diving (0.11)"):
+# Horizon mode: a quarter of the time left after the dive (docs/formulation.md, "Diving before the tree"):
 # at half, grid-3x3-T48 stayed open; without it, too, as the dive found no better schedule there.
 HORIZON_MIP_SHARE = 0.25
 # Column management in the periodic search (sorties per master row): past 7 per row, down to 3.

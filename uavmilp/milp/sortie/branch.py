@@ -946,7 +946,7 @@ class Search:
 
     def dive(self, seconds: float, discrepancies: int = 3) -> int:
         """Primal heuristic before the search: a dive with pricing at the root (price-and-dive,
-        docs/formulation.md "Diving (0.11)"). Round up the fractional sorties within
+        docs/formulation.md, "Diving before the tree"). Round up the fractional sorties within
         ``_DIVE_ROUND`` of their ceiling (or the nearest one) by raising their columns' lower
         bounds, price the LP again, and go on until the LP is integral (a schedule, offered to the
         verifier). When its value rounds up to the incumbent's fleet, the last rounding is undone
