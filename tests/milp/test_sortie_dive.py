@@ -166,3 +166,17 @@ def test_the_root_mip_runs_after_the_dive_from_the_search_incumbent(monkeypatch)
         better, fleet_bound=1, warm=solve(better, "spares").schedule, time_limit_s=60.0, progress=silent()
     )
     assert out.dive_fleet == 5 and "mip" not in [what for what, _ in seen]
+
+
+def test_a_result_proven_by_a_dive_at_the_root_bound_cites_the_sortie_lp():
+    """random-4-s2-P10: the combinatorial bound is 6, the sortie root bound 7, the warm start 8, and
+    the dive finds a 7. The tree closed without a node, so the bound is the root LP's, not a
+    branch-and-price proof."""
+    from uavmilp import MilpParams
+
+    inst = generate("random", n=4, seed=2, horizon=10, mode="periodic")
+    r = solve(inst, "milp", MilpParams(formulation="sortie", threads=1, time_limit_s=60))
+    assert (r.status.value, r.uavs, r.bound) == ("optimal", 7, 7) and verify(inst, r.schedule).ok
+    assert r.bound_source.value == "sortie_lp"
+    assert not [s for s in r.stats.descent if s.engine == "branch-and-price"]
+    assert any("the dive before the search" in n and "a schedule with 7 UAVs" in n for n in r.stats.notes)
