@@ -132,10 +132,10 @@ def test_a_node_lp_that_keeps_failing_leaves_its_node_open_and_the_search_goes_o
     assert "failed in HiGHS" in got.message
 
 
-def test_the_root_mip_runs_after_the_dive_from_the_search_incumbent(monkeypatch):
-    """With a warm start the search dives first, and when the dive found nothing better the
-    restricted master MIP starts from the warm schedule; after a dive that found a schedule it does
-    not run; without a warm start the MIP runs first, as it gives the search its incumbent."""
+def test_the_root_mip_runs_after_a_dive_that_found_nothing_better(monkeypatch):
+    """With a warm start the search dives first, and the restricted master MIP runs after it only
+    when the dive found nothing better than the warm schedule; without a warm start the MIP runs
+    first, as it gives the search its incumbent."""
     import uavmilp.milp.sortie as sortie
 
     seen: list[tuple[str, int | None]] = []
@@ -145,9 +145,9 @@ def test_the_root_mip_runs_after_the_dive_from_the_search_incumbent(monkeypatch)
         seen.append(("dive", self.upper))
         return dive_first(self)
 
-    def spy_mip(self, start=None):
-        seen.append(("mip", None if start is None else start.fleet))
-        return integer(self, start)
+    def spy_mip(self):  # with the search's incumbent at that point, if a search runs
+        seen.append(("mip", None if self.searching is None else self.searching.upper))
+        return integer(self)
 
     monkeypatch.setattr(Search, "dive_first", spy_dive)
     monkeypatch.setattr(sortie._Run, "integer", spy_mip)

@@ -426,7 +426,6 @@ class _Run:
         self.master: Master | None = None
         self.schedule: Schedule | None = None
         self.mip_fleet: int | None = None
-        self.mip_ran = False  # the restricted master MIP has run (integer)
         self.message = ""
         self.warm_flights: list[Flight] = [] if warm is None else flights_of(warm)
         self.search: SearchOutcome | None = None
@@ -448,10 +447,7 @@ class _Run:
             elif self.left() <= 0:
                 self.message = self.message or "time limit"
             else:
-                # When the search starts from the warm schedule, the restricted master MIP runs after
-                # its dive (branch_and_price); otherwise first, and it may give the search its incumbent.
-                dives = self.branches and self.warm is not None and (self.bound() or self.fleet_bound) < self.warm.fleet
-                if self.form.mip and not dives:
+                if self.form.mip and not self.mip_after_dive():
                     self.integer()
                 if self.branches and self.left() > 0:
                     self.branch_and_price()
@@ -465,6 +461,12 @@ class _Run:
         if self.search is not None and self.search.interrupted:
             return self.outcome(self.message, interrupted=True)
         return self.outcome(self.message)
+
+    def mip_after_dive(self) -> bool:
+        """The search starts from the warm schedule, so the restricted master MIP waits for its
+        dive (:meth:`branch_and_price`); otherwise the MIP runs first, and may give the search its
+        incumbent."""
+        return self.branches and self.warm is not None and (self.bound() or self.fleet_bound) < self.warm.fleet
 
     def branch_and_price(self) -> None:
         """The search of :mod:`.branch` from the best verified schedule, when the bound is below it."""
@@ -504,12 +506,10 @@ class _Run:
         )
         search = self.searching
         search.dive_first()
-        found = search.dive_fleet is not None
-        if self.form.mip and not self.mip_ran and not found and search.upper > root and self.left() > 0:
-            # The dive found nothing better: the restricted master MIP over the root's sorties (with the
-            # dive's it took 8 s against 3.5 s on line-7-T36), from the warm schedule. After a dive that
-            # found one, the MIP took time from the tree (line-8-T48: 58.5 s against 32.4 s without a dive).
-            self.integer(start=search.incumbent)
+        if self.form.mip and self.mip_after_dive() and search.dive_fleet is None and self.left() > 0:
+            # The dive found nothing better than the warm schedule: the restricted master MIP over the
+            # root's sorties, from it (docs/formulation.md, "Diving before the tree").
+            self.integer()
             if self.schedule is not None:
                 search.offer(self.schedule)  # the verifier's call: the incumbent only if it is better
         self.search = search.run()
@@ -758,16 +758,11 @@ class _Run:
         assert self.master is not None
         self.master.add([f for f in g.flights if reduced_cost(self.inst, f, pi_out, w_out) < -RC_TOL])
 
-    def integer(self, start: Schedule | None = None) -> None:
-        """The restricted master as a MIP (columns integral), started from ``start`` (by default
-        the warm schedule)."""
+    def integer(self) -> None:
+        """The restricted master as a MIP (columns integral), started from the warm schedule."""
         master = self.master
         if master is None or not master.flights:
             return
-        self.mip_ran = True
-        start = self.warm if start is None else start
-        start_flights = [] if start is None else flights_of(start)
-        master.add(start_flights)  # a schedule found by the search may fly sorties the master lacks
         h = master.h
         cols = master.columns
         h.changeColsIntegrality(cols, np.arange(cols, dtype=np.int32), np.ones(cols, dtype=np.uint8))
@@ -776,12 +771,12 @@ class _Run:
             h.changeColsBounds(len(art), art, np.zeros(len(art)), np.zeros(len(art)))
         low = max(self.fleet_bound, self.bound() or 0)
         h.changeColBounds(0, float(low), math.inf)
-        if start is not None and start_flights:
+        if self.warm is not None and self.warm_flights:
             x = np.zeros(cols)
             index = {(f.depart, f.actions): k + 1 + len(master.artificial) for k, f in enumerate(master.flights)}
-            for f in start_flights:
+            for f in self.warm_flights:
                 x[index[(f.depart, f.actions)]] += 1
-            x[0] = max(float(start.fleet), float(low))
+            x[0] = max(float(self.warm.fleet), float(low))
             set_start(h, x)
         t = time.perf_counter()
         with self.progress.phase("sortie MIP", f"restricted master over {len(master.flights)} sorties"):

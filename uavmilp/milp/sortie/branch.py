@@ -995,15 +995,13 @@ class Search:
                 stack.append(idx)
                 changed.update(idx.tolist())
         finally:
-            if changed:
+            if changed:  # free again: the root has no FIX row, so no column of it is held at 0
                 idx = np.array(sorted(changed), dtype=np.int32)
-                held = master.held[np.searchsorted(np.asarray(master.flight_cols), idx)]
-                h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), np.where(held, 0.0, math.inf))
+                h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), np.full(len(idx), math.inf))
             if root is not None:
                 master.restore_basis(root)
-                # The tree starts from the root's sorties alone: with the dive's too, its node LPs
-                # took other paths (line-8-T48 proven in 53.9 s against 32.4 s without a dive).
-                # Each is nonbasic at 0 in the root's basis, so dropping them keeps it.
+                # The tree starts from the root's sorties alone, as without a dive (docs/formulation.md,
+                # "Diving before the tree"). Each is nonbasic at 0 in the root's basis: dropping keeps it.
                 master.drop(np.asarray(master.flight_cols[kept:], dtype=np.int32))
             self.loaded = None
         return lps
