@@ -734,3 +734,31 @@ def test_column_management_is_on_in_periodic_mode_only_by_default():
     assert form.mode_options(_periodic_gap()).column_cap == 7.0
     assert form.mode_options(_gap()).column_cap is None
     assert Sortie(column_cap=5.0).mode_options(_gap()).column_cap == 5.0
+
+
+@pytest.mark.parametrize(
+    ("make", "fleet", "stuck"),
+    [(lambda: generate("random", n=3, seed=5, horizon=12), 5, []), (_gap, 6, [5])],
+    ids=["random-3-s5-T12", "random-3-s1-T14"],
+)
+def test_a_node_mip_runs_on_a_copy_and_leaves_the_master_as_it_was(make, fleet, stuck):
+    """The node MIP (every branching flow integral) runs in a HiGHS instance of its own, so a
+    MIP that HiGHS does not stop in time is abandoned with its copy, never with the master that
+    every later node LP needs. random-3-s5-T12: the root's sorties hold a 5-UAV schedule (spares
+    flies 6), which the MIP finds and the verifier takes; random-3-s1-T14: none with 5, so the
+    node stays open at its bound. Either way the master still holds the node's LP solution,
+    with the same column bounds and no integer column."""
+    inst = make()
+    search = _search(inst)
+    node = search.heap[0]
+    value, _, _, _ = search.node_lp(node.rows)
+    before = search.master.h.getLp()
+    search.node_mip(node)
+    assert search.upper == fleet and verify(inst, search.incumbent).ok
+    assert search.stuck == stuck
+    h = search.master.h
+    assert h.getInfo().objective_function_value == pytest.approx(value, abs=1e-9)  # no MIP ran here
+    after = h.getLp()
+    assert np.array_equal(after.col_lower_, before.col_lower_) and np.array_equal(after.col_upper_, before.col_upper_)
+    assert len(after.integrality_) == 0
+    assert _lp(search.master) == pytest.approx(value, abs=1e-7)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 from uavmilp import solve, verify
@@ -80,10 +79,7 @@ def _mip_over_every_sortie(inst, rows) -> int:
     master = BranchMaster(inst, 1, 4)
     master.add(periodic_sorties(inst))
     master.set_rows(rows, 1.0)
-    master.fix_artificials(True)
-    h = master.h
-    cols = np.array(master.flight_cols, dtype=np.int32)
-    h.changeColsIntegrality(len(cols), cols, np.ones(len(cols), dtype=np.uint8))
+    h = master.mip_copy(0.0, math.inf)
     assert run(h, Clock(120.0))
     return round(h.getInfo().objective_function_value)
 

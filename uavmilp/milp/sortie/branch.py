@@ -35,6 +35,7 @@ import threading
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,7 @@ from ...instance import SlottedInstance
 from ...progress import Clock, Progress
 from ...schedule import COVER, Schedule
 from ...verify import verify
-from ..highs import _highspy, ceil_bound, set_options, solve_mip
+from ..highs import _highspy, ceil_bound, new_highs, set_options, solve_mip
 from .decode import decode
 from .flight import Flight, busy_slots, flights_of, period_of
 from .master import Master, SavedBasis, reduced_cost, time_left
@@ -353,18 +354,25 @@ class BranchMaster(Master):
         cost.reshape(-1)[self.forbidden] = math.inf  # fixed out of the node: no sortie may take them
         return cost
 
+    def mip_copy(self, lower: float, upper: float) -> Any:
+        """A HiGHS instance of its own holding this master as it stands (the node's rows, the
+        held columns at 0) as a MIP: the sorties integer, the artificials at 0 and the fleet in
+        [``lower``, ``upper``]. The master itself is left as it is."""
+        h = new_highs([("threads", 1)])
+        h.passModel(self.h.getLp())
+        cols = np.array(self.flight_cols, dtype=np.int32)
+        h.changeColsIntegrality(len(cols), cols, np.ones(len(cols), dtype=np.uint8))
+        if self.art_cols:
+            idx = np.array(self.art_cols, dtype=np.int32)
+            h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), np.zeros(len(idx)))
+        h.changeColBounds(0, lower, upper)
+        return h
+
     def art_in_use(self) -> bool:
         if not self.art_cols:
             return False
         x = np.asarray(self.h.getSolution().col_value)
         return bool(x[self.art_cols].max() > _ART_IN_USE)
-
-    def fix_artificials(self, fixed: bool) -> None:
-        """Artificials at 0 (for a node MIP) or free again."""
-        if self.art_cols:
-            idx = np.array(self.art_cols, dtype=np.int32)
-            upper = np.zeros(len(idx)) if fixed else np.full(len(idx), math.inf)
-            self.h.changeColsBounds(len(idx), idx, np.zeros(len(idx)), upper)
 
 
 def _uses(arcs: tuple[Arc, ...], q: frozenset[Arc]) -> int:
@@ -915,28 +923,21 @@ class Search:
 
     def node_mip(self, node: _Node) -> None:
         """Every branching flow is integral: the node's restricted master as a MIP (F <= U - 1).
-        A schedule at the node's bound closes the node; otherwise it stays open."""
-        master = self.master
-        h = master.h
-        self.loaded = None
-        cols = np.array(master.flight_cols, dtype=np.int32)
-        h.changeColsIntegrality(len(cols), cols, np.ones(len(cols), dtype=np.uint8))
-        master.fix_artificials(True)
-        h.changeColBounds(0, float(node.bound), float(self.upper - 1))
-        try:
-            # At most a quarter of the time left: the node stays open if the MIP has not settled it.
-            left = max(1e-3, self.left() * _NODE_MIP_SHARE)
-            limit_s = left if math.isfinite(left) else None
-            clock = Clock(limit_s) if self.clock is None else self.clock.limited(limit_s)
-            limit = h.getRunTime() + left if math.isfinite(left) else math.inf
-            mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", limit)])
-        finally:
-            h.changeColsIntegrality(len(cols), cols, np.zeros(len(cols), dtype=np.uint8))
-            master.fix_artificials(False)
-            h.changeColBounds(0, 0.0, math.inf)
+        A schedule at the node's bound closes the node; otherwise it stays open.
+
+        The MIP runs on a copy of the master (:meth:`BranchMaster.mip_copy`): HiGHS may not stop
+        within ``GRACE_S`` of its time limit, and an instance abandoned then must not be used
+        again; a master abandoned so would refuse every later node LP."""
+        h = self.master.mip_copy(float(node.bound), float(self.upper - 1))
+        # At most a quarter of the time left: the node stays open if the MIP has not settled it.
+        left = max(1e-3, self.left() * _NODE_MIP_SHARE)
+        limit_s = left if math.isfinite(left) else None
+        clock = Clock(limit_s) if self.clock is None else self.clock.limited(limit_s)
+        mip = solve_mip(h, clock, None, self.progress)
         if mip.x is not None:
+            cols = np.array(self.master.flight_cols, dtype=np.int64)
             x = np.rint(np.asarray(mip.x)[cols])
-            chosen = [f for f, v in zip(master.flights, x) for _ in range(int(v))]
+            chosen = [f for f, v in zip(self.master.flights, x) for _ in range(int(v))]
             self.offer(decode(self.inst, chosen))
         if clock.interrupted:
             raise KeyboardInterrupt  # the node stays open (it is the current one)
