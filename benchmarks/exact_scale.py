@@ -26,6 +26,11 @@ HiGHS on one thread:
   states "ready" and "owing k charge slots", no reachability pruning, no warm
   start, no cut, objective min F. Its solution is decoded and verified.
 
+Each instance runs in a process of its own, so that no row inherits anything
+from the rows before it (a HiGHS run that was abandoned winding down, memory);
+each process first solves a tiny instance, so that one-time costs (imports)
+stay out of the times.
+
 The table gives each method's status, fleet, bound and seconds, and the
 summary checks the targets: proven within the limit, and the median time to
 proof of uavmilp against the plain model on the instances both prove.
@@ -35,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing
 import statistics
 import sys
 import time
@@ -227,6 +233,11 @@ def run_one(
     return row
 
 
+def warm_up() -> None:
+    """A tiny solve in a fresh worker: its imports are not any row's time."""
+    solve(generate("line", n=3, horizon=12), "milp", MilpParams(time_limit_s=10.0, threads=1))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per method, N <= 9 (default 60)")
@@ -266,7 +277,10 @@ def main() -> None:
     limits = [args.time_limit if i.subareas <= 9 else args.big_time_limit for i in todo]
     plain_limits = [args.time_limit if i.subareas <= 9 else plain_big for i in todo]
     tags = [""] if len(threads) == 1 else [f"_t{n}" for n in threads]
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+    # forkserver: a worker ends with os._exit, never under a HiGHS run still winding down (a normal
+    # interpreter exit there aborts in HiGHS's C++ teardown)
+    ctx = multiprocessing.get_context("forkserver")
+    with ProcessPoolExecutor(args.jobs, ctx, warm_up, max_tasks_per_child=1) as pool:
         rows = []
         many = len(todo)
         forms = [args.formulation] * many

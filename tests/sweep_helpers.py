@@ -26,3 +26,15 @@ def kill_own_worker_on_cle(task: Task) -> dict[str, Any]:
     if task.method == "cle":
         os.kill(os.getpid(), signal.SIGKILL)
     return run_task(task)
+
+
+def leave_a_solver_thread(_: object) -> str:
+    """A run that answers and leaves a solver thread behind, winding down (a HiGHS run abandoned
+    in its root node, say): here a plain thread of that name, not a daemon, asleep for two minutes."""
+    import threading
+    import time
+
+    from uavmilp.progress import HIGHS_THREAD
+
+    threading.Thread(target=time.sleep, args=(120.0,), name=HIGHS_THREAD).start()
+    return "answered"

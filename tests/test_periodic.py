@@ -257,6 +257,28 @@ def test_periodic_optimum_below_every_heuristic(inst):
     assert exact.bound <= exact.uavs
 
 
+def test_an_open_sortie_tree_with_time_left_hands_the_question_to_the_descent():
+    """Found by the property test above: N = 2, P = 3. The sortie model's tree ends open (one node
+    whose LP HiGHS failed on stays open) at [4, 5] with no time limit; the descent on the aggregated
+    model then proves 4 UAVs impossible, so the run ends optimal at 5 and its notes say the sortie
+    model ran first."""
+    import numpy as np
+
+    inst = SlottedInstance(
+        subareas=2,
+        horizon=3,
+        battery=8.0,
+        cover_energy=np.array([0.0, 1.0, 2.0]),
+        move_energy=np.array([[0.0, 0.0, 2.0], [0.0, 0.0, 2.0], [1.0, 0.0, 0.0]]),
+        charge_slots=1,
+        mode="periodic",
+        name="hyp",
+    )
+    r = solve_milp(inst, MilpParams(force=True))
+    assert (r.status.value, r.uavs, r.bound) == ("optimal", 5, 5) and r.verified
+    assert any(note.startswith("the sortie model's branch-and-price ran first") for note in r.stats.notes)
+
+
 def test_network_too_large_keeps_the_warm_start():
     inst = uniform_instance(2, 12, 10, 1, 1, 2)
     tiny = 1e-5  # GB: a few arcs' worth

@@ -45,3 +45,27 @@ def test_a_cancelled_clock_is_spent_for_itself_and_its_children_not_for_its_pare
     assert child.left() == 0.0 and grandchild.expired() and child.overrun() == float("inf")
     assert not child.interrupted and not parent.interrupted  # a withdrawn budget, not a Ctrl-C
     assert parent.left() > 99.0 and not parent.expired()
+
+
+@pytest.mark.parametrize("leave_thread", [True, False])
+def test_exit_process_ends_with_its_code_and_waits_for_no_solver_thread(leave_thread):
+    """With a solver thread still winding down (here a thread of that name, not a daemon, asleep
+    for two minutes) the process ends at once with the code; with none it exits as usual, its
+    exit handlers run."""
+    import subprocess
+    import sys
+    import time
+
+    code = (
+        "import atexit, threading, time\n"
+        "from uavmilp.progress import HIGHS_THREAD, exit_process\n"
+        "atexit.register(lambda: print('exit handlers ran', flush=True))\n"
+        f"if {leave_thread}:\n"
+        "    threading.Thread(target=time.sleep, args=(120.0,), name=HIGHS_THREAD).start()\n"
+        "print('answered', flush=True)\n"
+        "exit_process(3)\n"
+    )
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 3 and "answered" in proc.stdout and time.perf_counter() - t0 < 30
+    assert ("exit handlers ran" in proc.stdout) is not leave_thread

@@ -313,6 +313,23 @@ def test_pool_workers_do_not_hold_the_lock(tmp_path):
     assert seen and str(real) + ".lock" not in seen
 
 
+def test_a_worker_ends_at_once_though_a_solver_thread_is_winding_down():
+    """The worker exits without waiting for (or tearing down under) a thread an earlier run left
+    running: through exit_process, with status 0, not killed when the pool gives up on it."""
+    from tests.sweep_helpers import leave_a_solver_thread
+
+    pool = _Pool(1, leave_a_solver_thread)
+    try:
+        pool.submit("k", None)
+        key, kind, value, _ = pool.next_done()
+        worker = pool._idle[0].proc
+    finally:
+        t0 = time.perf_counter()
+        pool.close()
+    assert (key, kind, value) == ("k", "done", "answered")
+    assert worker.exitcode == 0 and time.perf_counter() - t0 < 5.0
+
+
 @pytest.mark.skipif(not LINUX, reason="finds the workers in /proc")
 def test_stopping_the_pool_kills_a_busy_worker():
     pool = _Pool(1, time.sleep)

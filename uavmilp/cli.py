@@ -28,6 +28,7 @@ from .errors import InputError
 from .instance import SlottedInstance
 from .io import check_writable, dumps, read_instance, read_schedule, write_atomic, write_instance
 from .physical import PhysicalInstance
+from .progress import exit_process
 from .verify import verify
 
 Command = Callable[[argparse.Namespace], int]
@@ -276,21 +277,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 def console_main() -> None:
     """The ``uavmilp`` console script: :func:`main`, then exit.
 
-    A HiGHS or SCIP run that had to be abandoned after Ctrl-C (uavmilp.milp.highs.run,
-    uavmilp.milp.certify), or a sortie racer whose run answered first (uavmilp.milp.solve), may
-    still be winding down in its thread: the process then exits at once
-    instead of waiting for it (the answer is already printed)."""
-    code = main()
-    from .milp.certify import running_scip_threads
-    from .milp.highs import running_highs_threads
-    from .milp.solve import running_sortie_threads
-
-    if running_highs_threads() or running_scip_threads() or running_sortie_threads():
-        with contextlib.suppress(Exception):
-            sys.stdout.flush()
-            sys.stderr.flush()
-        os._exit(code)
-    sys.exit(code)
+    A HiGHS or SCIP run that had to be abandoned (uavmilp.milp.highs.race, uavmilp.milp.certify),
+    or a sortie racer whose run answered first (uavmilp.milp.solve), may still be winding down in
+    its thread: the process then exits at once instead of waiting for it (the answer is already
+    printed; :func:`uavmilp.progress.exit_process`)."""
+    exit_process(main())
 
 
 @contextlib.contextmanager

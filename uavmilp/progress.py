@@ -12,12 +12,15 @@ terminal silent.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
 import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import IO
+from typing import IO, NoReturn
 
 
 class OutOfTime(Exception):
@@ -167,3 +170,33 @@ class Progress:
 def silent(clock: Clock | None = None) -> Progress:
     """A Progress that prints nothing."""
     return Progress(None, clock or Clock())
+
+
+# The threads a solve starts, by name: a HiGHS run, a SCIP run, the sortie racer, a branch-and-price
+# worker. One may still be winding down when its solve has answered (exit_process).
+HIGHS_THREAD = "uavmilp-highs"
+SCIP_THREAD = "uavmilp-scip"
+SORTIE_THREAD = "uavmilp-sortie"
+SEARCH_THREAD = "uavmilp-bnp"
+SOLVER_THREADS = (HIGHS_THREAD, SCIP_THREAD, SORTIE_THREAD, SEARCH_THREAD)
+
+
+def solver_threads_running() -> int:
+    """Threads of solver runs that answered or were abandoned and are still winding down."""
+    return sum(1 for t in threading.enumerate() if t.name in SOLVER_THREADS and t.is_alive())
+
+
+def exit_process(code: int) -> NoReturn:
+    """End the process with ``code``; at once where a solver thread is still winding down.
+
+    A HiGHS run that was abandoned (docs/choices.md, "Abandoned HiGHS runs") is native code in a
+    thread of its own: under it a normal interpreter exit can abort in HiGHS's C++ teardown
+    ("terminate called without an active exception", seen in benchmark workers). Every answer
+    is written by then, so the process ends without that teardown.
+    """
+    if solver_threads_running():
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+            sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)

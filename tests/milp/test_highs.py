@@ -5,6 +5,8 @@ funnel, a gap tolerance is never an optimum, and a Ctrl-C stops HiGHS."""
 from __future__ import annotations
 
 import _thread
+import os
+import sys
 import threading
 import time
 
@@ -132,6 +134,55 @@ def test_a_deadline_overrun_stopped_by_the_race_is_a_time_limit_not_an_interrupt
     run = solve_mip(h, clock, None, silent(), options=[("time_limit", 1e6)])
     assert not clock.interrupted and run.highs_status == "Interrupted by user"
     assert run.termination == Termination.TIME_LIMIT
+
+
+class _DeafHighs:
+    """A stand-in for a Highs instance whose run does not look at its interrupt callbacks (as
+    HiGHS's root node does not): it ends only when the test lets it."""
+
+    class _Callback:
+        def subscribe(self, f):
+            pass
+
+        def unsubscribe(self, f):
+            pass
+
+    def __init__(self) -> None:
+        self.cbSimplexInterrupt = self.cbIpmInterrupt = self.cbMipInterrupt = self._Callback()
+        self.release, self.started = threading.Event(), threading.Event()
+        self.tid: int | None = None
+
+    def run(self) -> None:
+        self.tid = threading.get_native_id()
+        self.started.set()
+        self.release.wait(30.0)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="a thread's own priority is Linux's")
+def test_an_abandoned_run_goes_on_at_the_lowest_cpu_priority(monkeypatch):
+    """A run the race has to abandon keeps its thread until HiGHS stops on its own: that thread
+    must not take CPU from what the process runs next, so it is demoted to nice 19."""
+    monkeypatch.setattr(highs_mod, "GRACE_S", 0.05)
+    deaf = _DeafHighs()
+    clock = Clock(10.0)
+    clock.cancel()  # the question is settled elsewhere: the race asks the run to stop at once
+    mine = os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+    try:
+        ended = highs_mod.race([deaf], clock, [highs_mod._Watch()])
+        assert deaf.started.wait(5.0) and deaf.tid is not None
+        assert ended == [False]
+        assert os.getpriority(os.PRIO_PROCESS, deaf.tid) == highs_mod.LOWEST_PRIORITY
+        assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) == mine  # the caller keeps its own
+    finally:
+        deaf.release.set()
+
+
+def test_an_ended_thread_is_not_demoted():
+    box: list[int] = []
+    t = threading.Thread(target=lambda: box.append(threading.get_native_id()))
+    t.start()
+    t.join()
+    assert highs_mod.demote_thread(t) is False  # nothing to demote, and no other thread's id is touched
 
 
 def _tiny_lp(threads: int):

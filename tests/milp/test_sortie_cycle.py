@@ -145,6 +145,29 @@ def test_the_root_mip_gets_its_modes_share_of_the_time_left(monkeypatch, mode, h
     assert got and 0.9 * 100.0 * share <= got[0] <= 100.0 * share
 
 
+@pytest.mark.parametrize(("workers", "threads", "expected"), [(1, None, 1), (2, None, 2), (2, 1, 1)])
+def test_the_root_mip_takes_the_runs_cores_and_no_more(monkeypatch, workers, threads, expected):
+    """random-3-s1-T14: the root's restricted master MIP runs with the HiGHS threads the run was
+    given (its workers, or the formulation's own ``threads``). HiGHS's default (every core) would,
+    beside the descent, put a second MIP worker on the descent's core."""
+    import uavmilp.milp.sortie as sortie
+
+    got: list[object] = []
+    original = sortie.solve_mip
+
+    def spy(h, clock, *a, **kw):
+        got.append(dict(kw["options"]).get("threads"))
+        return original(h, clock, *a, **kw)
+
+    monkeypatch.setattr(sortie, "solve_mip", spy)
+    inst = generate("random", n=3, seed=1, horizon=14)
+    warm = solve(inst, "spares").schedule
+    Sortie(threads=threads, node_limit=1).solve(
+        inst, fleet_bound=1, warm=warm, time_limit_s=100.0, progress=silent(), workers=workers
+    )
+    assert got == [expected]
+
+
 @pytest.mark.slow
 def test_grid_3x3_p24_is_proven_at_16():
     """Open at [15, 16] before the root rows: the sortie model alone closes its tree at 16."""

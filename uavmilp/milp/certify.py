@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..instance import SlottedInstance
-from ..progress import Clock, OutOfTime, Progress
+from ..progress import SCIP_THREAD, Clock, OutOfTime, Progress
 from ..result import Certificate, Termination
 from ..schedule import MOVE, Schedule
 from ..verify import verify
@@ -258,12 +258,6 @@ def _scip_model(m: MatrixModel, memory_limit_gb: float, clock: Clock) -> tuple[A
 
 
 GRACE_S = 5.0  # after asking SCIP to stop, how long to wait before giving up on it
-SCIP_THREAD = "uavmilp-scip"
-
-
-def running_scip_threads() -> int:
-    """SCIP runs left to end on their own (the CLI exits without waiting for them)."""
-    return sum(1 for t in threading.enumerate() if t.name == SCIP_THREAD and t.is_alive())
 
 
 def _run_scip(scip: Any, clock: Clock) -> tuple[str, bool]:
@@ -368,4 +362,4 @@ def _threads(threads: int | None) -> list[tuple[str, bool | int | float | str]]:
     return [] if threads is None else [("threads", threads)]
 
 
-__all__ = ["NETWORK", "PAPER", "at_most", "certify", "running_scip_threads", "scip_available"]
+__all__ = ["NETWORK", "PAPER", "at_most", "certify", "scip_available"]

@@ -22,9 +22,11 @@ stays cheap.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import math
+import os
 import sys
 import threading
 import time
@@ -36,7 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import InputError
-from ..progress import Clock, Progress
+from ..progress import HIGHS_THREAD, Clock, Progress
 from ..result import Termination
 
 INT_TOL = 1e-6  # an objective within this of an integer counts as that integer
@@ -285,6 +287,7 @@ def race(
             r.release()
         else:
             w.abandoned = True  # the callbacks stay subscribed: they keep asking HiGHS to stop
+            r.demote()
         ended.append(r.done.is_set())
     return ended
 
@@ -312,7 +315,8 @@ class _Racer:
         self.callbacks = (h.cbSimplexInterrupt, h.cbIpmInterrupt, h.cbMipInterrupt)
         for cb in self.callbacks:
             cb.subscribe(self._check)
-        threading.Thread(target=self._main, name=HIGHS_THREAD, daemon=True).start()
+        self.thread = threading.Thread(target=self._main, name=HIGHS_THREAD, daemon=True)
+        self.thread.start()
 
     def _check(self, e: Any) -> None:
         if self.stop.is_set():
@@ -332,14 +336,33 @@ class _Racer:
         for cb in self.callbacks:
             cb.unsubscribe(self._check)
 
+    def demote(self) -> None:
+        """Give an abandoned run's thread the lowest CPU priority, where the system allows one
+        thread its own (Linux): until HiGHS ends it at its next check or at its time limit, it takes
+        only idle CPU from what runs next in the process (a sweep's next row, a notebook's next
+        solve). A root node that does not look at the interrupt callback can run on for tens of
+        seconds (docs/choices.md, "Abandoned HiGHS runs")."""
+        demote_thread(self.thread)
 
-HIGHS_THREAD = "uavmilp-highs"
+
 GRACE_S = 1.5  # after asking HiGHS to stop, how long to wait before abandoning its thread
 
 
-def running_highs_threads() -> int:
-    """HiGHS runs that were abandoned and have not ended yet (the CLI exits without waiting for them)."""
-    return sum(1 for t in threading.enumerate() if t.name == HIGHS_THREAD and t.is_alive())
+LOWEST_PRIORITY = 19  # the largest nice value
+
+
+def demote_thread(thread: threading.Thread) -> bool:
+    """Set ``thread``'s nice value to the lowest priority; False where that cannot be done.
+
+    Only on Linux, where a thread's id names that thread alone in ``setpriority`` (elsewhere it
+    would name a process)."""
+    tid = thread.native_id
+    if not sys.platform.startswith("linux") or tid is None or not thread.is_alive():
+        return False
+    with contextlib.suppress(OSError):  # the thread ended in between
+        os.setpriority(os.PRIO_PROCESS, tid, LOWEST_PRIORITY)
+        return True
+    return False
 
 
 def lp_bound(

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..instance import SlottedInstance
-from ..progress import Clock, OutOfTime, Progress
+from ..progress import SORTIE_THREAD, Clock, OutOfTime, Progress
 from ..result import BoundSource, MilpStats, ProofStep, Termination
 from ..schedule import Schedule
 from ..verify import verify
@@ -367,16 +367,34 @@ def _periodic_handoff(run: _Run, sortie: OwnSearch, spec: BuildSpec, stats: Milp
     run.progress.say(f"periodic mode: the sortie model's branch-and-price takes the {n} cores, one worker each")
     note = f"periodic mode: the sortie model's branch-and-price ran on {n} cores instead of racing the descent"
     stats = dataclasses.replace(stats, notes=(*stats.notes, note))
-    return _own_search(dataclasses.replace(run, formulation=sortie), sortie, spec, stats, n)
+    out = _own_search(dataclasses.replace(run, formulation=sortie), sortie, spec, stats, n)
+    if _proven(out) or run.clock.expired():
+        return out
+    return _after_handoff(run, spec, stats, out)
 
 
-SORTIE_THREAD = "uavmilp-sortie"
+def _after_handoff(run: _Run, spec: BuildSpec, stats: MilpStats, out: MilpOutcome) -> MilpOutcome:
+    """The sortie model's search ended open with time left (a node whose LP HiGHS failed on stays
+    open, so its tree can end open on a small instance): the descent on the aggregated model goes on
+    from its bound and its schedule, without the racer, and the answer is the better of the two."""
+    warm, bound = run.warm, max(spec.fleet_bound, out.bound or 0)
+    better = out.schedule is not None and (warm is None or out.schedule.fleet < warm.schedule.fleet)
+    if better and out.schedule is not None and verify(run.instance, out.schedule).ok:
+        warm = WarmStart("sortie", out.schedule)
+    fleets = [f for f in (spec.max_fleet, None if warm is None else warm.schedule.fleet) if f is not None]
+    spec = dataclasses.replace(spec, fleet_bound=bound, max_fleet=min(fleets) if fleets else None)
+    params = dataclasses.replace(run.params, sortie_racer=False)
+    run.progress.say("the sortie model's tree stayed open: the descent goes on from its bound")
+    after = dataclasses.replace(run, params=params, warm=warm)
+    built = _build(after, spec, stats)
+    if isinstance(built, MilpOutcome):
+        return out
+    model, built_stats = built
+    main = _solve_model(after, model, spec, built_stats)
+    return _combine(run, main, out, "the sortie model's branch-and-price ran first")
+
+
 SIDE_GRACE_S = 5.0  # after the main search ends, how long the sortie racer may take to stop
-
-
-def running_sortie_threads() -> int:
-    """Sortie racers still winding down after their run answered (the CLI exits without waiting)."""
-    return sum(1 for t in threading.enumerate() if t.name == SORTIE_THREAD and t.is_alive())
 
 
 def _side_sortie(run: _Run, bound: int) -> OwnSearch | None:
@@ -449,8 +467,11 @@ def _raced(run: _Run, search: Callable[[_Run], MilpOutcome], spec: BuildSpec, bo
     return _combine(run, main, box[0] if box else None)
 
 
-def _combine(run: _Run, main: MilpOutcome, side: MilpOutcome | None) -> MilpOutcome:
-    """The main search's outcome with the sortie racer's: the better verified schedule, the larger bound."""
+def _combine(
+    run: _Run, main: MilpOutcome, side: MilpOutcome | None, how: str = "the sortie model raced beside"
+) -> MilpOutcome:
+    """The main search's outcome with the sortie model's (``how`` it ran, for the notes): the better
+    verified schedule, the larger bound."""
     assert main.stats is not None
     if side is None or side.stats is None:
         note = "the sortie model raced beside and was stopped before it answered"
@@ -469,7 +490,7 @@ def _combine(run: _Run, main: MilpOutcome, side: MilpOutcome | None) -> MilpOutc
         bound, source = side.bound, side.bound_source
     what = side.stats.notes[-2:] if side.stats.notes else ()
     first = "the sortie racer proved it first; " if _proven(side) and not _proven(main) else ""
-    note = f"{first}the sortie model raced beside: " + "; ".join(what)
+    note = f"{first}{how}: " + "; ".join(what)
     stats = dataclasses.replace(
         main.stats, descent=(*main.stats.descent, *side.stats.descent), notes=(*main.stats.notes, note)
     )

@@ -28,6 +28,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from ..progress import exit_process
 from ..provenance import code_state
 from .config import Sweep
 from .identity import Task
@@ -81,15 +82,18 @@ def _watch_parent(parent: int) -> None:
 
 
 def _worker_main(conn: Connection, parent: int, run: Callable[[Any], Any]) -> None:
-    """A worker's loop: ``(arg,)`` in, one ``(kind, value)`` out, until ``()`` or the pipe closes."""
+    """A worker's loop: ``(arg,)`` in, one ``(kind, value)`` out, until ``()`` or the pipe closes.
+
+    It ends through :func:`uavmilp.progress.exit_process`: a HiGHS run that an earlier run of this
+    worker abandoned may still be winding down, and a normal exit under it would abort."""
     _worker_init(parent)
     while True:
         try:
             message = conn.recv()
         except (EOFError, OSError):
-            return
+            exit_process(0)
         if not message:
-            return
+            exit_process(0)
         (arg,) = message
         try:
             out: tuple[str, Any] = ("done", run(arg))
@@ -100,7 +104,7 @@ def _worker_main(conn: Connection, parent: int, run: Callable[[Any], Any]) -> No
         try:
             conn.send(out)
         except OSError:  # the sweep has gone (it was interrupted): nothing to say to anyone
-            return
+            exit_process(0)
 
 
 def death(exitcode: int | None) -> str:

@@ -179,7 +179,8 @@ class Sortie:
     smoothing, uniform_center
         Wentges' α; whether to start the centre at the capacity argument's duals.
     central, simplex_strategy, threads
-        The master LP: HiGHS's IPM without crossover, the simplex strategy, HiGHS threads.
+        The master LP: HiGHS's IPM without crossover, the simplex strategy, HiGHS threads
+        (None: HiGHS's default for the LPs, and the run's workers for the restricted master MIP).
     chain_every
         The UAV-timeline bound every this many iterations (and before the first one at
         uniform duals); 0 turns the timeline bound off.
@@ -785,7 +786,11 @@ class _Run:
             if self.branches and math.isfinite(left):
                 left *= self.form.mode_options(self.inst).mip_share
             clock = Clock(left) if self.clock is None else self.clock.limited(left)
-            mip = solve_mip(h, clock, None, self.progress, options=[("time_limit", h.getRunTime() + left)])
+            # The MIP takes the cores the run was given, no more: as the racer beside the descent it
+            # has one, and HiGHS's default would start a worker on the descent's core too.
+            threads = self.workers if self.form.threads is None else self.form.threads
+            limits = [("time_limit", h.getRunTime() + left), ("threads", threads)]
+            mip = solve_mip(h, clock, None, self.progress, options=limits)
         self.mip_s += time.perf_counter() - t
         if mip.x is None:
             self.message += f"; the restricted master MIP found no solution ({mip.highs_status})"

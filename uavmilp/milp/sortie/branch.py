@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from ...instance import SlottedInstance
-from ...progress import Clock, Progress
+from ...progress import SEARCH_THREAD, Clock, Progress
 from ...schedule import COVER, Schedule
 from ...verify import verify
 from ..highs import _highspy, ceil_bound, new_highs, set_options, solve_mip
@@ -557,7 +557,7 @@ class Search:
         # Every worker in a thread of its own, the caller's too: each gets a HiGHS thread scheduler
         # of its own for its node LPs (uavmilp.milp.highs.run_here), and the caller catches Ctrl-C.
         threads = [
-            threading.Thread(target=self._loop, args=(i,), name="uavmilp-bnp", daemon=True)
+            threading.Thread(target=self._loop, args=(i,), name=SEARCH_THREAD, daemon=True)
             for i in range(len(self.workers))
         ]
         for t in threads:
