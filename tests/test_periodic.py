@@ -257,12 +257,20 @@ def test_periodic_optimum_below_every_heuristic(inst):
     assert exact.bound <= exact.uavs
 
 
-def test_an_open_sortie_tree_with_time_left_hands_the_question_to_the_descent():
-    """Found by the property test above: N = 2, P = 3. The sortie model's tree ends open (one node
-    whose LP HiGHS failed on stays open) at [4, 5] with no time limit; the descent on the aggregated
-    model then proves 4 UAVs impossible, so the run ends optimal at 5 and its notes say the sortie
-    model ran first."""
+def test_an_open_sortie_tree_with_time_left_hands_the_question_to_the_descent(monkeypatch):
+    """Found by the property test above: N = 2, P = 3, where a node LP that HiGHS found infeasible
+    over one worker's sorties left the sortie model's tree open at [4, 5] with no time limit (its
+    master now relaxes its cover rows instead: tests/milp/test_sortie_branch.py). Here every node
+    fails, so the tree ends open; the descent on the aggregated model then proves 4 UAVs
+    impossible, so the run ends optimal at 5 and its notes say the sortie model ran first."""
     import numpy as np
+
+    from uavmilp.milp.sortie import branch
+
+    def fail(self, node):
+        raise branch._NodeFailed
+
+    monkeypatch.setattr(branch.Search, "solve_node", fail)
 
     inst = SlottedInstance(
         subareas=2,

@@ -157,6 +157,24 @@ def test_a_node_change_solves_by_the_dual_simplex_and_new_columns_by_the_primal(
     assert strategy() == 1
 
 
+def test_a_master_infeasible_over_its_sorties_is_relaxed_on_its_cover_rows_once():
+    """One sortie cannot cover every slot of uniform-2-T8 exactly once: HiGHS finds the restricted
+    master infeasible, which says nothing about the node. relax_cover gives each cover row two
+    artificials (once): the LP is then feasible, with the artificials in use, at the artificials'
+    cost, and the MIP copy still holds them at 0."""
+    inst = uniform_instance(2, 8, 5, 1, 1, 1)
+    master = BranchMaster(inst, 1, 4)
+    master.add(all_sorties(inst)[:1])
+    assert master.solve_lp(60.0) is None and master.lp_infeasible()
+    assert master.relax_cover() and not master.relax_cover()
+    lp = master.solve_lp(60.0)
+    assert lp is not None and not master.lp_infeasible() and master.art_in_use()
+    assert len(master.art_cols) == 2 * master.n_cover
+    copy = master.mip_copy(0.0, 10.0)
+    uppers = np.asarray(copy.getLp().col_upper_)
+    assert (uppers[master.art_cols] == 0).all()
+
+
 def test_a_saved_basis_is_restored_after_the_master_grew_and_is_optimal_again():
     """Columns and a branching row added after the save: the restored basis takes them as
     nonbasic at 0 and basic, and is optimal for the old rows (no simplex iteration)."""

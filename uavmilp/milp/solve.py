@@ -374,9 +374,9 @@ def _periodic_handoff(run: _Run, sortie: OwnSearch, spec: BuildSpec, stats: Milp
 
 
 def _after_handoff(run: _Run, spec: BuildSpec, stats: MilpStats, out: MilpOutcome) -> MilpOutcome:
-    """The sortie model's search ended open with time left (a node whose LP HiGHS failed on stays
-    open, so its tree can end open on a small instance): the descent on the aggregated model goes on
-    from its bound and its schedule, without the racer, and the answer is the better of the two."""
+    """The sortie model's search ended open with time left (nodes without a verdict, such as a node
+    whose LP HiGHS fails on): the descent on the aggregated model goes on from its bound and its
+    schedule, without the racer, and the answer is the better of the two."""
     warm, bound = run.warm, max(spec.fleet_bound, out.bound or 0)
     better = out.schedule is not None and (warm is None or out.schedule.fleet < warm.schedule.fleet)
     if better and out.schedule is not None and verify(run.instance, out.schedule).ok:

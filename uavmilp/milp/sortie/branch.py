@@ -188,8 +188,9 @@ class BranchMaster(Master):
         self.held = np.zeros(0, dtype=bool)
         self._ids: tuple[np.ndarray, np.ndarray] | None = None  # the ids concatenated, and the starts
         self._flat: dict[frozenset[Arc], np.ndarray] = {}
-        self.art_cols: list[int] = []  # two per quantity
+        self.art_cols: list[int] = []  # two per quantity, and two per cover row once relax_cover ran
         self.art_cost = 1.0
+        self.cover_relaxed = False
 
     def column_of(self, f: Flight) -> tuple[np.ndarray, np.ndarray]:
         return self._column(f, arcs_of(f, self.period))
@@ -326,6 +327,31 @@ class BranchMaster(Master):
                 self._flat.clear()
             ids = self._flat[arcs] = np.ravel_multi_index(np.array(sorted(arcs)).T, self.arc_shape)
         return ids
+
+    def relax_cover(self) -> bool:
+        """Give every cover row two artificial columns (+1 and -1, cost ``art_cost``), once; False
+        if it has them already.
+
+        The cover rows ask every subarea covered exactly once per slot, by the sorties this master
+        holds. Under a node's rows and reduced-cost fixes that can be impossible though the node is
+        not (a worker holds only the sorties it priced itself), and HiGHS finds the LP infeasible,
+        which says nothing about the node. With these columns the LP is feasible under any rows and
+        its value still bounds the node; the search prices them up as it does the branching rows'
+        artificials (a 2-subarea periodic instance, two workers: docs/formulation.md)."""
+        if self.cover_relaxed:
+            return False
+        self.cover_relaxed = True
+        for sign in (1.0, -1.0):
+            for row in range(self.n_cover):
+                self.h.addCol(self.art_cost, 0.0, math.inf, 1, np.array([row], np.int32), np.array([sign]))
+                self.art_cols.append(self.columns)
+                self.columns += 1
+        set_options(self.h, [("simplex_strategy", self.simplex_strategy)])  # new columns: primal feasible
+        return True
+
+    def lp_infeasible(self) -> bool:
+        """HiGHS's last run found the restricted master infeasible."""
+        return self.h.getModelStatus() == _highspy().HighsModelStatus.kInfeasible
 
     def set_art_cost(self, cost: float) -> None:
         if cost == self.art_cost:
@@ -725,6 +751,8 @@ class Search:
             if lp is None:
                 if self.left(deadline) <= 0:
                     raise _NodeOpen
+                if master.lp_infeasible() and master.relax_cover():
+                    continue  # infeasible over the sorties held, not over all: relaxed, solved again
                 if retried:
                     raise _NodeFailed
                 # HiGHS ended short of optimal with time left (a status kUnknown was seen on
