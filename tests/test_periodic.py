@@ -257,22 +257,13 @@ def test_periodic_optimum_below_every_heuristic(inst):
     assert exact.bound <= exact.uavs
 
 
-def test_an_open_sortie_tree_with_time_left_hands_the_question_to_the_descent(monkeypatch):
-    """Found by the property test above: N = 2, P = 3, where a node LP that HiGHS found infeasible
-    over one worker's sorties left the sortie model's tree open at [4, 5] with no time limit (its
-    master now relaxes its cover rows instead: tests/milp/test_sortie_branch.py). Here every node
-    fails, so the tree ends open; the descent on the aggregated model then proves 4 UAVs
-    impossible, so the run ends optimal at 5 and its notes say the sortie model ran first."""
+def _two_workers_met_an_infeasible_master() -> SlottedInstance:
+    """Found by the property test above: N = 2, P = 3. With two workers, a node LP that HiGHS found
+    infeasible over one worker's sorties left the sortie model's tree open at [4, 5] in 2 runs of 3,
+    with no time limit, before the master relaxed its cover rows (tests/milp/test_sortie_branch.py)."""
     import numpy as np
 
-    from uavmilp.milp.sortie import branch
-
-    def fail(self, node):
-        raise branch._NodeFailed
-
-    monkeypatch.setattr(branch.Search, "solve_node", fail)
-
-    inst = SlottedInstance(
+    return SlottedInstance(
         subareas=2,
         horizon=3,
         battery=8.0,
@@ -282,7 +273,24 @@ def test_an_open_sortie_tree_with_time_left_hands_the_question_to_the_descent(mo
         mode="periodic",
         name="hyp",
     )
-    r = solve_milp(inst, MilpParams(force=True))
+
+
+def test_a_periodic_tree_on_two_workers_closes_where_a_master_was_infeasible():
+    r = solve_milp(_two_workers_met_an_infeasible_master(), MilpParams(force=True, threads=2))
+    assert (r.status.value, r.uavs, r.bound) == ("optimal", 5, 5) and r.verified
+
+
+def test_an_open_sortie_tree_with_time_left_hands_the_question_to_the_descent(monkeypatch):
+    """Every node of the sortie model's tree fails, so it ends open at [4, 5] with no time limit;
+    the descent on the aggregated model then proves 4 UAVs impossible, so the run ends optimal at
+    5 and its notes say the sortie model ran first."""
+    from uavmilp.milp.sortie import branch
+
+    def fail(self, node):
+        raise branch._NodeFailed
+
+    monkeypatch.setattr(branch.Search, "solve_node", fail)
+    r = solve_milp(_two_workers_met_an_infeasible_master(), MilpParams(force=True))
     assert (r.status.value, r.uavs, r.bound) == ("optimal", 5, 5) and r.verified
     assert any(note.startswith("the sortie model's branch-and-price ran first") for note in r.stats.notes)
 
