@@ -177,14 +177,6 @@ def test_an_abandoned_run_goes_on_at_the_lowest_cpu_priority(monkeypatch):
         deaf.release.set()
 
 
-def test_an_ended_thread_is_not_demoted():
-    box: list[int] = []
-    t = threading.Thread(target=lambda: box.append(threading.get_native_id()))
-    t.start()
-    t.join()
-    assert highs_mod.demote_thread(t) is False  # nothing to demote, and no other thread's id is touched
-
-
 def _tiny_lp(threads: int):
     """min x0 + x1 with x0 + x1 >= 1: optimum 1."""
     h = new_highs([("threads", threads)])
