@@ -41,7 +41,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-__version__ = "0.11.2"
+__version__ = "0.11.3"
 
 from .discretize import discretize
 from .errors import InputError

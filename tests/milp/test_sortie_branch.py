@@ -3,6 +3,7 @@ search proves optima the root bound misses (the aggregated model agrees), and an
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 
@@ -240,12 +241,30 @@ def test_a_node_limit_leaves_the_tree_open_with_a_valid_bound():
     )
     assert out.nodes == 1 and out.open_nodes == 2 and not out.tree_closed
     assert out.bound == 5 and out.schedule is not None and out.schedule.fleet == 6
+    assert out.open_share == 1.0  # the root split into two halves, both open
+
+
+def test_the_open_share_of_the_tree_never_grows_and_is_0_once_it_closes():
+    """One worker solves the same tree one node further each time: a split keeps its node's weight
+    (two halves) and a settled node takes its own away, so the share left open only falls."""
+    inst = _gap()
+    shares = []
+    for k in range(1, 60):
+        got = _search(inst, node_limit=k).run()
+        shares.append(got.open_share)
+        if got.closed:
+            break
+    assert got.closed and got.open_nodes == 0 and shares[-1] == 0.0
+    assert shares[0] == 1.0 and len(shares) >= 3
+    assert all(later <= earlier for earlier, later in itertools.pairwise(shares))
+    assert any(0.0 < s < 1.0 for s in shares)  # some node was settled before the last
 
 
 def test_a_deadline_in_the_past_gives_the_root_bound_and_an_open_tree():
     search = _search(_gap(), deadline=time.perf_counter())
     got = search.run()
     assert (got.closed, got.open_nodes, got.bound, got.nodes) == (False, 1, search.root_bound, 0)
+    assert got.open_share == 1.0 and "1 open (1 of the tree)" in got.message
     assert got.schedule.fleet == 6
 
 
@@ -631,7 +650,7 @@ def test_two_workers_share_the_tree_and_prove_the_same_optimum(make):
     got = search.run()
     assert got.closed and got.bound == 6 and got.schedule.fleet == 6 and verify(inst, got.schedule).ok
     assert len(search.workers) == 2 and search.workers[1].master is not search.workers[0].master
-    assert got.nodes >= 3 and got.open_nodes == 0
+    assert got.nodes >= 3 and got.open_nodes == 0 and got.open_share == 0.0
 
 
 def test_a_node_limit_holds_across_workers():
@@ -773,7 +792,7 @@ def test_a_node_mip_runs_on_a_copy_and_leaves_the_master_as_it_was(make, fleet, 
     before = search.master.h.getLp()
     search.node_mip(node)
     assert search.upper == fleet and verify(inst, search.incumbent).ok
-    assert search.stuck == stuck
+    assert [b for b, _ in search.stuck] == stuck
     h = search.master.h
     assert h.getInfo().objective_function_value == pytest.approx(value, abs=1e-9)  # no MIP ran here
     after = h.getLp()

@@ -192,7 +192,7 @@ def _own_search(
     bound, source, steps = _own_bound(run, out, spec.fleet_bound)
     what = f"{out.columns} sorties, {out.iterations} iterations, pricing {'closed' if out.closed else 'open'}"
     if out.nodes:
-        tree = "closed" if out.tree_closed else f"open ({out.open_nodes} open nodes)"
+        tree = "closed" if out.tree_closed else f"open ({out.open_nodes} open nodes, {out.open_share:.3g} of the tree)"
         what += f"; branch-and-price: {out.nodes} nodes, tree {tree}"
     if out.dive_lps:
         found = "no better schedule" if out.dive_fleet is None else f"a schedule with {out.dive_fleet} UAVs"

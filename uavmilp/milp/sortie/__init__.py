@@ -125,6 +125,9 @@ class SortieOutcome:
         Seconds in timeline pricing (included in ``pricing_s``).
     nodes, open_nodes
         Branch-and-price nodes solved, and left open (0 and 0 when no search ran).
+    open_share
+        The share of the tree left open, each open node weighing 2^-depth
+        (:meth:`~uavmilp.milp.sortie.branch.Search.open_share`; 0 when it closed or no search ran).
     tree_closed
         The branch-and-price tree closed: ``bound`` is the best fleet, proven by the search.
     branch_s
@@ -156,6 +159,7 @@ class SortieOutcome:
     chain_s: float = 0.0
     nodes: int = 0
     open_nodes: int = 0
+    open_share: float = 0.0
     tree_closed: bool = False
     branch_s: float = 0.0
     search_fleet: int | None = None
@@ -835,6 +839,7 @@ class _Run:
             chain_s=round(self.chain_s, 4),
             nodes=0 if self.search is None else self.search.nodes,
             open_nodes=0 if self.search is None else self.search.open_nodes,
+            open_share=0.0 if self.search is None else self.search.open_share,
             tree_closed=self.search is not None and self.search.closed,
             branch_s=0.0 if self.search is None else self.search.seconds,
             search_fleet=None if self.search is None else self.search.schedule.fleet,

@@ -137,6 +137,9 @@ class SearchOutcome:
         schedule it found (None: none better than the incumbent it started from).
     failed
         Nodes left open because HiGHS ended their LP short of optimal twice with time left.
+    open_share
+        The share of the tree still open (:meth:`Search.open_share`): 0 when it closed, 1 while
+        only the root (or its two children) is open.
     message
         What happened, one sentence.
     """
@@ -155,6 +158,7 @@ class SearchOutcome:
     dive_lps: int = 0
     dive_fleet: int | None = None
     failed: int = 0
+    open_share: float = 0.0
 
 
 class BranchMaster(Master):
@@ -510,8 +514,9 @@ class Search:
         self.cond = threading.Condition()  # guards the heaps, the counters and the incumbent
         self.stop = False  # a worker ran out of time or was interrupted: every worker ends
         self.interrupted = False
-        # Bounds of nodes left open without a verdict: nothing more splits them, or HiGHS failed on their LP.
-        self.stuck: list[int] = []
+        # Nodes left open without a verdict, (bound, depth): nothing more splits them, or HiGHS failed on
+        # their LP.
+        self.stuck: list[tuple[int, int]] = []
         self.nodes = 0
         self.count = 0
         self.t0 = time.perf_counter()
@@ -563,9 +568,20 @@ class Search:
     def bound(self) -> int:
         """The least bound over open nodes (those being solved included), or the incumbent."""
         with self.cond:
-            cands = [n.bound for w in self.workers for n in w.heap] + self.stuck
+            cands = [n.bound for w in self.workers for n in w.heap] + [b for b, _ in self.stuck]
             cands += [w.current.bound for w in self.workers if w.current is not None]
             return min([self.upper, *cands])
+
+    def open_share(self) -> float:
+        """The share of the tree still open: every open node (being solved, waiting or without a
+        verdict) weighs 2^-depth, the root 1 and each child half its parent, so a split keeps the
+        weight and a pruned, infeasible or integral node takes its own away. A measure of what is
+        settled, not of the time left: subtrees of one depth can differ in size by far."""
+        with self.cond:
+            depths = [-n.neg_depth for w in self.workers for n in w.heap if n.bound < self.upper]
+            depths += [-w.current.neg_depth for w in self.workers if w.current is not None]
+            depths += [d for b, d in self.stuck if b < self.upper]
+        return float(sum(2.0**-d for d in depths))
 
     def open_count(self) -> int:
         with self.cond:
@@ -633,7 +649,7 @@ class Search:
                     self.solve_node(node)
                 except _NodeFailed:
                     with self.cond:
-                        self.stuck.append(node.bound)
+                        self.stuck.append((node.bound, -node.neg_depth))
                         self.failed += 1
                         me.current = None
                         self.cond.notify_all()
@@ -648,8 +664,8 @@ class Search:
                     me.current = None
                     self.cond.notify_all()
                 self.progress.maybe(
-                    f"branch-and-price: {self.nodes} nodes, {self.open_count()} open, "
-                    f"bound {self.bound()}, incumbent {self.upper}",
+                    f"branch-and-price: {self.nodes} nodes, {self.open_count()} open "
+                    f"({self.open_share():.3g} of the tree), bound {self.bound()}, incumbent {self.upper}",
                     every_s=2.0,
                 )
         except KeyboardInterrupt:
@@ -682,15 +698,18 @@ class Search:
             for w in self.workers:
                 w.heap = [n for n in w.heap if n.bound < self.upper]
                 heapq.heapify(w.heap)
-            self.stuck = [b for b in self.stuck if b < self.upper]
+            self.stuck = [(b, d) for b, d in self.stuck if b < self.upper]
             waiting = sum(len(w.heap) for w in self.workers)
-        open_nodes = self.open_count()
+        open_nodes, share = self.open_count(), self.open_share()
         closed = open_nodes == 0 and not interrupted
         bound = self.upper if closed else self.bound()
         if closed:
             msg = f"the branch-and-price tree closed after {self.nodes} nodes: no schedule with {self.upper - 1} UAVs"
         elif interrupted:
-            msg = f"branch-and-price interrupted after {self.nodes} nodes, {open_nodes} open, bound {bound}"
+            msg = (
+                f"branch-and-price interrupted after {self.nodes} nodes, {open_nodes} open "
+                f"({share:.3g} of the tree), bound {bound}"
+            )
         elif self.stuck and not waiting:
             msg = (
                 f"branch-and-price: {len(self.stuck)} nodes with integral flows but no integer master "
@@ -699,7 +718,7 @@ class Search:
         else:
             msg = (
                 f"branch-and-price stopped (time or node limit) after {self.nodes} nodes, "
-                f"{open_nodes} open, bound {bound}"
+                f"{open_nodes} open ({share:.3g} of the tree), bound {bound}"
             )
         if self.failed:
             msg += f" ({self.failed} node LPs failed in HiGHS and stay open)"
@@ -719,6 +738,7 @@ class Search:
             dive_lps=self.dived,
             dive_fleet=self.dive_fleet,
             failed=self.failed,
+            open_share=0.0 if closed else share,
         )
 
     def push(self, rows: tuple[BranchRow, ...], bound: int, depth: int, start: SavedBasis | None = None) -> None:
@@ -791,7 +811,7 @@ class Search:
             return  # pruned (with F <= U - 1 the node is infeasible)
         if in_use:
             with self.cond:
-                self.stuck.append(bound)  # artificials in use at cost 1e4 U: no verdict (numerically odd)
+                self.stuck.append((bound, -node.neg_depth))  # artificials in use at cost 1e4 U: no verdict
             return
         node = _Node(bound, node.neg_depth, node.order, node.rows)
         xs = x[np.array(self.master.flight_cols, dtype=np.int64)] if self.master.flights else np.zeros(0)
@@ -971,7 +991,7 @@ class Search:
             raise KeyboardInterrupt  # the node stays open (it is the current one)
         if self.upper > node.bound:
             with self.cond:
-                self.stuck.append(node.bound)
+                self.stuck.append((node.bound, -node.neg_depth))
 
     def dive(self, seconds: float, discrepancies: int = 3) -> int:
         """Primal heuristic before the search: a dive with pricing at the root (price-and-dive,
