@@ -572,20 +572,23 @@ class Search:
             cands += [w.current.bound for w in self.workers if w.current is not None]
             return min([self.upper, *cands])
 
-    def open_share(self) -> float:
-        """The share of the tree still open: every open node (being solved, waiting or without a
-        verdict) weighs 2^-depth, the root 1 and each child half its parent, so a split keeps the
-        weight and a pruned, infeasible or integral node takes its own away. A measure of what is
-        settled, not of the time left: subtrees of one depth can differ in size by far."""
+    def _open_depths(self) -> list[int]:
+        """The depth of every open node: being solved, or waiting or without a verdict below the
+        incumbent (one the incumbent has reached is discarded when it is next looked at)."""
         with self.cond:
             depths = [-n.neg_depth for w in self.workers for n in w.heap if n.bound < self.upper]
             depths += [-w.current.neg_depth for w in self.workers if w.current is not None]
-            depths += [d for b, d in self.stuck if b < self.upper]
-        return float(sum(2.0**-d for d in depths))
+            return depths + [d for b, d in self.stuck if b < self.upper]
+
+    def open_share(self) -> float:
+        """The share of the tree still open: every open node weighs 2^-depth, the root 1 and each
+        child half its parent, so a split keeps the weight and a pruned, infeasible or integral
+        node takes its own away. A measure of what is settled, not of the time left: subtrees of
+        one depth can differ in size by far."""
+        return float(sum(2.0**-d for d in self._open_depths()))
 
     def open_count(self) -> int:
-        with self.cond:
-            return sum(len(w.heap) + (w.current is not None) for w in self.workers) + len(self.stuck)
+        return len(self._open_depths())
 
     def run(self) -> SearchOutcome:
         """Solve nodes until the tree closes, time runs out or the node limit is reached; with
