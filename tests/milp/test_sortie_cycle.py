@@ -14,13 +14,15 @@ from uavmilp.generate import generate
 from uavmilp.milp.highs import run
 from uavmilp.milp.params import MilpParams
 from uavmilp.milp.sortie import Sortie
-from uavmilp.milp.sortie.branch import BranchMaster, Search, arcs_of
+from uavmilp.milp.sortie.branch import BranchMaster, BranchRow, Search, arcs_of
 from uavmilp.milp.sortie.cycle import (
     cycle_cuts,
     moves_into,
     periodic_rows,
     rotation_row,
     rotation_subarea,
+    shortest_stay_row,
+    shortest_stay_slots,
     stay_slots,
 )
 from uavmilp.milp.sortie.flight import flights_of
@@ -47,7 +49,11 @@ def test_cycle_cuts_ask_whole_stays_where_d_does_not_divide_the_period():
     assert cuts[0].arcs == moves_into(inst, 2, range(24)) and len(cuts[0].arcs) == 24 * 9
     rot = rotation_row(inst)
     assert rot is not None and rot.arcs == moves_into(inst, 9, range(1)) and rot.rhs == 1
-    assert periodic_rows(inst) == (*cuts, rot)
+    short = shortest_stay_row(inst)  # 5 stays of at most 5 slots in 24: the shortest lasts <= 4
+    assert short is not None and short.arcs == moves_into(inst, 9, range(1, 5)) and short.rhs == 1
+    assert periodic_rows(inst) == (*cuts, rot, short)
+    assert periodic_rows(inst, shortest_stay=False) == (*cuts, rot)
+    assert periodic_rows(inst, rotation=False) == cuts  # the shortest stay needs the rotation row
     assert periodic_rows(inst, cuts=False, rotation=False) == ()
     assert periodic_rows(generate("grid", rows=3, cols=3, horizon=24)) == ()  # horizon mode: none
 
@@ -73,6 +79,46 @@ def test_every_verified_schedule_meets_the_cycle_cuts(inst, method):
         assert sum(1 for a in arcs if a in cut.arcs) >= cut.rhs
 
 
+def test_the_shortest_stay_lasts_at_most_the_period_over_the_fewest_stays():
+    """m = floor(P / ceil(P / D)): D = 5 in P = 24 gives 5 stays and m = 4; in P = 36, 8 stays and
+    m = 4; D = 7 in 36, 6 stays and m = 6; D = 8 divides 24 and D = 6 divides 36 (no row)."""
+    grid24 = generate("grid", rows=3, cols=3, horizon=24, mode="periodic")  # D = 8, 7, 6, 7, 6, 6, 6, 6, 5
+    grid36 = generate("grid", rows=3, cols=3, horizon=36, mode="periodic")
+    assert [shortest_stay_slots(grid24, j) for j in (9, 2, 1, 3)] == [4, 6, None, None]
+    assert [shortest_stay_slots(grid36, j) for j in (9, 2, 1, 3)] == [4, 6, 7, None]
+
+
+def _rotations_meeting_the_rows(inst, schedule) -> list[int]:
+    """The rotations r of a verified schedule that meet the rotation row and the shortest-stay row:
+    a move into j* in slot r, and another in one of slots r+1..r+m (mod P)."""
+    p, star = inst.horizon, rotation_subarea(inst)
+    m = shortest_stay_slots(inst, star)
+    moves = {t for f in flights_of(schedule) for (t, a, b) in arcs_of(f, p) if b == star and a != star}
+    return [r for r in sorted(moves) if any((r + k) % p in moves for k in range(1, m + 1))]
+
+
+@pytest.mark.parametrize(
+    "inst",
+    [
+        generate("grid", rows=3, cols=3, horizon=24, mode="periodic"),
+        generate("grid", rows=3, cols=3, horizon=36, mode="periodic"),
+        generate("random", n=5, seed=3, horizon=17, mode="periodic"),
+        generate("random", n=3, seed=2, horizon=8, mode="periodic"),
+    ],
+    ids=lambda i: i.name,
+)
+@pytest.mark.parametrize("method", ["spares", "cle", "cycles-opt"])
+def test_every_verified_schedule_has_a_rotation_that_meets_the_rotation_rows(inst, method):
+    """The argument of the shortest-stay row, on real schedules: some move into j* starts a stay of
+    at most m slots, so rotating the schedule to it meets both rows."""
+    assert shortest_stay_row(inst) is not None
+    r = solve(inst, method)
+    if r.schedule is None:
+        pytest.skip(f"{method} gives no schedule here")
+    assert verify(inst, r.schedule).ok
+    assert _rotations_meeting_the_rows(inst, r.schedule)
+
+
 def _mip_over_every_sortie(inst, rows) -> int:
     """The least fleet over every sortie, with ``rows`` (no artificials), by HiGHS's MIP (F is a
     maximum of integer busy counts, so integral at the optimum)."""
@@ -84,17 +130,53 @@ def _mip_over_every_sortie(inst, rows) -> int:
     return round(h.getInfo().objective_function_value)
 
 
-def test_the_cuts_and_the_rotation_row_lose_no_fleet_and_raise_the_lp():
-    """random-3-s2-P8 (D = 7, 6, 6; every subarea gets a cut): over all 5,184 sorties the least fleet
-    is 6 with or without the rows, and the root LP rises from 4.905 to 5.344 with them."""
+def test_the_cuts_and_the_rotation_rows_lose_no_fleet_and_raise_the_lp():
+    """random-3-s2-P8 (D = 7, 6, 6; every subarea gets a cut; j* = 2, whose 2 stays in 8 slots
+    give m = 4): over all 5,184 sorties the least fleet is 6 with or without the rows, and the root
+    LP rises from 4.905 to 5.344 with the cuts and the rotation row, and to 5.345 with the
+    shortest-stay row beside them."""
     inst = generate("random", n=3, seed=2, horizon=8, mode="periodic")
     rows = periodic_rows(inst)
-    assert len(rows) == 4
+    assert len(rows) == 5 and rows[-1] == shortest_stay_row(inst)
     assert _mip_over_every_sortie(inst, ()) == _mip_over_every_sortie(inst, rows) == 6
     warm = solve(inst, "spares").schedule
     plain = Search(inst, [], warm, 5, math.inf, silent()).node_lp(())[0]
-    cut = Search(inst, [], warm, 5, math.inf, silent(), rows=rows).node_lp(rows)[0]
-    assert plain == pytest.approx(103 / 21) and cut == pytest.approx(5.34375)
+    cut = Search(inst, [], warm, 5, math.inf, silent(), rows=rows[:-1]).node_lp(rows[:-1])[0]
+    short = Search(inst, [], warm, 5, math.inf, silent(), rows=rows).node_lp(rows)[0]
+    assert plain == pytest.approx(103 / 21) and cut == pytest.approx(5.34375) and short == pytest.approx(294 / 55)
+
+
+@pytest.mark.parametrize(
+    ("inst", "fleet"),
+    [
+        (generate("random", n=2, seed=1, horizon=6, mode="periodic"), 4),  # j* = 1, D = 5, m = 3
+        (generate("random", n=2, seed=2, horizon=9, mode="periodic"), 4),  # j* = 2, D = 6, m = 4
+        (generate("random", n=3, seed=4, horizon=7, mode="periodic"), 6),  # j* = 1, D = 5, m = 3
+        (generate("random", n=3, seed=3, horizon=7, mode="periodic"), 6),  # j* = 2, D = 6, m = 3
+    ],
+    ids=lambda v: getattr(v, "name", str(v)),
+)
+def test_the_rotation_rows_lose_no_fleet_over_every_sortie(inst, fleet):
+    """Small cycles where j*'s stays do not divide P: the least fleet over every sortie is the same
+    with the rotation row alone, with the shortest-stay row beside it, and without either."""
+    short = shortest_stay_row(inst)
+    assert short is not None
+    rot = (rotation_row(inst),)
+    assert _mip_over_every_sortie(inst, ()) == fleet
+    assert _mip_over_every_sortie(inst, rot) == _mip_over_every_sortie(inst, (*rot, short)) == fleet
+
+
+@pytest.mark.parametrize(("inst", "fleet"), [(generate("random", n=2, seed=1, horizon=5, mode="periodic"), 4)])
+def test_no_shortest_stay_row_where_one_stay_may_cover_the_whole_cycle(inst, fleet):
+    """random-2-s1-P5: j* = 2 has D = 6 >= P, so one stay may last the whole cycle and the next move
+    into j* is in slot 0 again. A row over slots 1..5 would ask for a move in slot 5, which the cycle
+    has not: over every sortie it raised the least fleet from 4 to 5."""
+    star = rotation_subarea(inst)
+    assert star == 2 and int(stay_slots(inst)[star]) >= inst.horizon
+    assert shortest_stay_slots(inst, star) is None and shortest_stay_row(inst) is None
+    assert _mip_over_every_sortie(inst, periodic_rows(inst)) == fleet
+    wrong = BranchRow("stay", moves_into(inst, star, range(1, inst.horizon + 1)), ">=", 1)
+    assert _mip_over_every_sortie(inst, (rotation_row(inst), wrong)) == fleet + 1
 
 
 def test_a_periodic_search_without_the_rows_or_with_them_proves_the_same_optimum():

@@ -180,3 +180,25 @@ def test_a_result_proven_by_a_dive_at_the_root_bound_cites_the_sortie_lp():
     assert r.bound_source.value == "sortie_lp"
     assert not [s for s in r.stats.descent if s.engine == "branch-and-price"]
     assert any("the dive before the search" in n and "a schedule with 7 UAVs" in n for n in r.stats.notes)
+
+
+def test_the_dive_keeps_the_roots_rows_but_the_shortest_stay_row(monkeypatch):
+    """random-2-s1-P6 (j* = 1, D = 5, m = 3): the dive's LPs keep the cycle cuts and the rotation row
+    and leave out the shortest-stay row. Its one rotation only narrows where a schedule may be found,
+    and every schedule the dive finds is verified anyway."""
+    from uavmilp.milp.sortie.cycle import periodic_rows
+
+    inst = _periodic_small()
+    rows = periodic_rows(inst)
+    assert [r.what for r in rows][-2:] == ["rotation", "stay"]
+    search = _search(inst, rows=rows)
+    seen: list[tuple] = []
+    original = Search.node_lp
+
+    def spy(self, node_rows, *a, **kw):
+        seen.append(node_rows)
+        return original(self, node_rows, *a, **kw)
+
+    monkeypatch.setattr(Search, "node_lp", spy)
+    assert search.dive(30.0) >= 1
+    assert seen and all(got == rows[:-1] for got in seen)

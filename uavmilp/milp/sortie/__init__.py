@@ -200,10 +200,11 @@ class Sortie:
         verified fleet; at most ``node_limit`` nodes (None: no limit); the branching families
         in order (``"depart"``, ``"arrive"``, ``"move"``), in horizon mode (default: single moves
         only) and in periodic mode (default: departures per slot, then single moves).
-    cycle_cuts, fix_rotation
-        Periodic mode: the search's root keeps the cycle cuts and the rotation row of
+    cycle_cuts, fix_rotation, shortest_stay
+        Periodic mode: the search's root keeps the cycle cuts and the rotation rows of
         :mod:`.cycle` (at least ceil(P / D_j) moves into each subarea per cycle; a move into one
-        subarea in slot 0).
+        subarea j* in slot 0; with ``fix_rotation``, the next move into j* within the most slots
+        its shortest stay can last, where that is less than D_j*).
     strong_branching, periodic_strong_branching
         The most fractional flows tried per node, in horizon and in periodic mode; the one whose
         weaker child's restricted master LP is highest is branched on (1: the most fractional
@@ -268,6 +269,7 @@ class Sortie:
         periodic_strong_branching: int = PERIODIC_STRONG,
         cycle_cuts: bool = True,
         fix_rotation: bool = True,
+        shortest_stay: bool = True,
         column_cap: float | None = None,
         periodic_column_cap: float | None = COLUMN_CAP,
         column_keep: float = COLUMN_KEEP,
@@ -314,6 +316,7 @@ class Sortie:
         self.periodic_order = tuple(periodic_order)
         self.cycle_cuts = cycle_cuts
         self.fix_rotation = fix_rotation
+        self.shortest_stay = shortest_stay
         check_int("strong_branching", strong_branching, minimum=1)
         self.strong_branching = strong_branching
         check_int("periodic_strong_branching", periodic_strong_branching, minimum=1)
@@ -501,7 +504,12 @@ class _Run:
             clock=self.clock,
             strong=mode.strong,
             trial_iterations=self.form.trial_iterations,
-            rows=periodic_rows(self.inst, cuts=self.form.cycle_cuts, rotation=self.form.fix_rotation),
+            rows=periodic_rows(
+                self.inst,
+                cuts=self.form.cycle_cuts,
+                rotation=self.form.fix_rotation,
+                shortest_stay=self.form.shortest_stay,
+            ),
             workers=self.workers,
             parent_basis=mode.parent_basis,
             column_cap=mode.column_cap,

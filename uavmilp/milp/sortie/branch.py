@@ -102,7 +102,7 @@ class BranchRow:
     """A branching constraint: the sorties using an action of ``arcs`` number ``<= rhs`` or ``>= rhs``
     (periodic mode: each counted as often as it takes one, every pass round the cycle)."""
 
-    what: str  # "depart", "arrive", "move"; at the root, "cut" or "rotation" (.cycle); FIX (<= 0)
+    what: str  # "depart", "arrive", "move"; at the root, "cut", "rotation" or "stay" (.cycle); FIX (<= 0)
     arcs: frozenset[Arc]
     sense: str  # "<=" or ">="
     rhs: int
@@ -1007,7 +1007,9 @@ class Search:
         dropped and the root's basis is restored. Returns the LPs it solved."""
         deadline = time.perf_counter() + max(0.0, seconds)
         master, h = self.master, self.master.h
-        rows = self.heap[0].rows  # the root's
+        # The root's rows, but for the shortest-stay row: a schedule needs only to be verified, and
+        # that row's one rotation was harder to round into (docs/formulation.md, "The shortest stay first").
+        rows = tuple(r for r in self.heap[0].rows if r.what != "stay")
         stack: list[np.ndarray] = []  # the HiGHS columns of each rounding, in order
         changed: set[int] = set()
         root: SavedBasis | None = None

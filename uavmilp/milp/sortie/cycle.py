@@ -4,7 +4,7 @@ Periodic mode's cover rows wrap round the cycle, and a cyclic cover by stays is 
 matrix: the LP covers a cycle of P slots with P / D_j stays of D_j slots, a fraction, where an
 integer schedule needs a whole number of them. And every rotation of a periodic schedule in time
 is one too, so the LP can spread each subarea's reliefs evenly over the cycle, and branching on one
-slot's flow finds the same fraction one slot on. Two kinds of rows, both sums of moves, so their
+slot's flow finds the same fraction one slot on. Three kinds of rows, all sums of moves, so their
 duals are arc costs and the pricing stays exact (:mod:`.branch`):
 
 * **cycle cuts**, valid for every schedule: a stay at subarea j (a run of covers of j) begins with
@@ -15,6 +15,13 @@ duals are arc costs and the pricing stays exact (:mod:`.branch`):
 * **the rotation row**, valid for one rotation of every schedule: a subarea j* is covered, so some
   move into it happens, in some slot s; the schedule rotated by -s has one in slot 0. So "a move
   into j* in slot 0" loses no fleet, and it takes the rotations away from the search.
+* **the shortest stay first**, valid for one rotation of every schedule too, and taking away most
+  of the rotations the rotation row leaves: the stays at j* partition the cycle, at least
+  k = ceil(P / D_j*) of them, so the shortest lasts at most m = floor(P / k) slots. Rotating the
+  schedule so that this stay begins after the move in slot 0 puts the next move into j* in one of
+  slots 1..m. The row "a move into j* in slots 1..m" is kept where m < D_j* (where D_j* does not
+  divide P) and m < P (where at least two stays are needed); elsewhere every schedule meets it in
+  every rotation.
 
 Each is a :class:`~.branch.BranchRow` at the root of the search, so every node keeps them.
 """
@@ -78,13 +85,47 @@ def rotation_row(instance: SlottedInstance) -> BranchRow | None:
     return None if star is None else BranchRow("rotation", moves_into(instance, star, range(1)), ">=", 1)
 
 
-def periodic_rows(instance: SlottedInstance, cuts: bool = True, rotation: bool = True) -> tuple[BranchRow, ...]:
-    """The root rows of the periodic search (none in horizon mode)."""
+def shortest_stay_slots(instance: SlottedInstance, j: int) -> int | None:
+    """m = floor(P / ceil(P / D_j)): the most slots the shortest stay at j lasts in any periodic
+    schedule; None where that is no less than D_j (D_j divides P), where it is P (D_j >= P: one stay
+    may cover the whole cycle, and the next move into j is in slot 0 again), or where j's cover costs
+    no energy."""
+    d, p = int(stay_slots(instance)[j]), instance.horizon
+    if d < 1:
+        return None
+    m = p // -(-p // d)
+    return m if m < min(d, p) else None
+
+
+def shortest_stay_row(instance: SlottedInstance) -> BranchRow | None:
+    """A move into j* in slots 1..m (:func:`shortest_stay_slots`), or None: with the rotation row,
+    the stay that begins after slot 0 is a shortest one."""
+    star = rotation_subarea(instance)
+    m = None if star is None else shortest_stay_slots(instance, star)
+    if star is None or m is None:
+        return None
+    return BranchRow("stay", moves_into(instance, star, range(1, m + 1)), ">=", 1)
+
+
+def periodic_rows(
+    instance: SlottedInstance, cuts: bool = True, rotation: bool = True, shortest_stay: bool = True
+) -> tuple[BranchRow, ...]:
+    """The root rows of the periodic search (none in horizon mode); ``shortest_stay`` only with
+    ``rotation``, since both rows pick the same rotation."""
     if instance.mode != "periodic":
         return ()
     rows = cycle_cuts(instance) if cuts else ()
-    row = rotation_row(instance) if rotation else None
-    return rows if row is None else (*rows, row)
+    extra = (rotation_row(instance), shortest_stay_row(instance) if shortest_stay else None) if rotation else ()
+    return (*rows, *(row for row in extra if row is not None))
 
 
-__all__ = ["cycle_cuts", "moves_into", "periodic_rows", "rotation_row", "rotation_subarea", "stay_slots"]
+__all__ = [
+    "cycle_cuts",
+    "moves_into",
+    "periodic_rows",
+    "rotation_row",
+    "rotation_subarea",
+    "shortest_stay_row",
+    "shortest_stay_slots",
+    "stay_slots",
+]
