@@ -38,7 +38,8 @@ def lib():
 
 @pytest.fixture(scope="module")
 def open_entry(lib):
-    return next(e for e in lib.entries if not e.optimal and e.subareas <= 16)
+    """The smallest open entry (since 0.12 every open entry has 25 subareas or more)."""
+    return min((e for e in lib.entries if not e.optimal), key=lambda e: (e.subareas, e.instance))
 
 
 @pytest.fixture(scope="module")

@@ -7,6 +7,8 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from uavmilp import solve, verify
 from uavmilp.bounds import combinatorial_bound
@@ -164,6 +166,17 @@ def test_the_rotation_rows_lose_no_fleet_over_every_sortie(inst, fleet):
     rot = (rotation_row(inst),)
     assert _mip_over_every_sortie(inst, ()) == fleet
     assert _mip_over_every_sortie(inst, rot) == _mip_over_every_sortie(inst, (*rot, short)) == fleet
+
+
+@pytest.mark.slow
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(n=st.integers(2, 3), seed=st.integers(1, 40), period=st.integers(4, 9))
+def test_the_rotation_rows_lose_no_fleet_on_any_small_cycle(n, seed, period):
+    """Random small cycles: over every sortie, the rows of the periodic search's root (cycle cuts,
+    rotation row, shortest-stay row) leave the least fleet as it is without them."""
+    inst = generate("random", n=n, seed=seed, horizon=period, mode="periodic")
+    assume(shortest_stay_row(inst) is not None and len(periodic_sorties(inst)) <= 12_000)
+    assert _mip_over_every_sortie(inst, periodic_rows(inst)) == _mip_over_every_sortie(inst, ())
 
 
 @pytest.mark.parametrize(("inst", "fleet"), [(generate("random", n=2, seed=1, horizon=5, mode="periodic"), 4)])
