@@ -192,10 +192,19 @@ def test_sigint_ends_a_milp_solve_with_status_interrupted_and_exit_130(tmp_path)
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(6.0)  # past the imports, the warm start and the LP: HiGHS is searching
+    # Wait for the descent's first step, past the imports, the warm start and the LP bound (a fixed
+    # sleep of 6 s once caught a loaded machine before the LP bound); then HiGHS is searching.
+    assert proc.stderr is not None
+    seen: list[str] = []
+    for line in proc.stderr:
+        seen.append(line)
+        if "is there a schedule with at most" in line:
+            break
+    time.sleep(1.0)
     t0 = time.perf_counter()
     proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=30)
+    stdout, rest = proc.communicate(timeout=30)
+    stderr = "".join(seen) + rest
     assert time.perf_counter() - t0 < 5.0
     assert proc.returncode == 130, stderr
     result = json.loads(stdout)
