@@ -277,11 +277,12 @@ def test_a_time_limit_in_the_search_gives_feasible_and_a_bound_below_the_optimum
     assert r.status == "feasible" and r.uavs == 6 and r.bound == 5 and r.verified
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_an_interrupt_in_the_search_returns_the_incumbent_and_the_proven_bound(monkeypatch, workers):
-    """The third pricing run raises KeyboardInterrupt (with two workers, in whichever prices third):
-    every worker ends, and the outcome keeps the incumbent and the root's bound."""
-    search = _search(_gap(), workers=workers)
+@pytest.mark.parametrize(("workers", "processes"), [(1, False), (2, False), (2, True)])
+def test_an_interrupt_in_the_search_returns_the_incumbent_and_the_proven_bound(monkeypatch, workers, processes):
+    """The third pricing run raises KeyboardInterrupt (with two workers, in whichever prices third
+    in this process): every worker ends, the outcome keeps the incumbent and the root's bound, and
+    no worker process is left running (uavmilp.milp.sortie.remote)."""
+    search = _search(_gap(), workers=workers, processes=processes)
     calls = [0]
     original = Pricer.run
 
@@ -295,6 +296,7 @@ def test_an_interrupt_in_the_search_returns_the_incumbent_and_the_proven_bound(m
     got = search.run()
     assert got.interrupted and not got.closed and got.open_nodes >= 1
     assert got.bound == 5 and got.schedule.fleet == 6
+    assert all(w.remote.proc.poll() is not None for w in search.workers if w.remote is not None)
 
 
 def test_without_a_time_limit_the_tree_closes_at_the_optimum():
@@ -664,6 +666,24 @@ def test_workers_must_be_a_positive_count():
     inst = _gap()
     with pytest.raises(InputError, match="workers"):
         Sortie().solve(inst, fleet_bound=1, warm=_warm(inst), time_limit_s=5, progress=silent(), workers=0)
+
+
+def test_a_worker_that_fails_ends_the_search_with_its_node_open(monkeypatch):
+    """An unexpected error in a worker's node (here below the root, with no deadline): the search
+    ends at once instead of waiting for that node, which counts as open, so the bound stays the
+    root's and the message names the error."""
+    original = Search.solve_node
+
+    def fail(self, node):
+        if node.neg_depth < 0:
+            raise RuntimeError("a bug")
+        return original(self, node)
+
+    monkeypatch.setattr(Search, "solve_node", fail)
+    got = _search(_gap(), workers=2).run()
+    assert not got.closed and not got.interrupted and got.open_nodes >= 1
+    assert got.bound == 5 and got.schedule.fleet == 6
+    assert "a worker ended on an error, its node open: RuntimeError: a bug" in got.message
 
 
 # --------------------------------------------------------------------------- column management

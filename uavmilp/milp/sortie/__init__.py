@@ -234,6 +234,10 @@ class Sortie:
         Before the search, a dive with pricing at its root (a primal heuristic:
         :meth:`~uavmilp.milp.sortie.branch.Search.dive`) gets at most this share of the time
         left, in horizon and in periodic mode (0: no dive).
+    worker_processes
+        With more than one worker, the search's workers past the first run in processes of
+        their own (:mod:`.remote`; POSIX only, threads elsewhere), so that their Python code
+        does not take turns on the GIL.
     """
 
     name = "sortie"
@@ -277,8 +281,10 @@ class Sortie:
         periodic_fixing: bool = True,
         dive_share: float = DIVE_SHARE,
         periodic_dive_share: float = DIVE_SHARE,
+        worker_processes: bool = True,
     ) -> None:
         self.columns_per_iteration = columns_per_iteration
+        self.worker_processes = worker_processes
         self.farley_every = farley_every
         self.mip_share = mip_share
         self.smoothing = smoothing
@@ -511,6 +517,7 @@ class _Run:
                 shortest_stay=self.form.shortest_stay,
             ),
             workers=self.workers,
+            processes=self.form.worker_processes,
             parent_basis=mode.parent_basis,
             column_cap=mode.column_cap,
             column_keep=self.form.column_keep,

@@ -31,9 +31,10 @@ from __future__ import annotations
 
 import heapq
 import math
+import os
 import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -75,6 +76,7 @@ TRIAL_ITERATIONS: int | None = None
 # Reduced-cost fixing: an action whose every sortie prices above the gap to U - 1 by more than this
 # is fixed out of the node's subtree (a margin far above HiGHS's 1e-9 tolerances).
 _FIX_TOL = 1e-5
+_PRUNED = object()  # a worker process's node the incumbent pruned before it was sent
 FIX = "fix"  # the BranchRow of actions fixed out by reduced cost (not a row of the master: column bounds)
 # The dive rounds up every fractional sortie within this of its ceiling at once (and the nearest
 # one alone when none is).
@@ -430,16 +432,19 @@ class _Node:
     # The parent's basis at its LP optimum: the child's LP differs by one row's bound, so the dual
     # simplex goes on from it (the basis last solved may be far off after a backtrack). It is the
     # basis of the owner's master (the worker that pushed the node).
-    start: SavedBasis | None = field(compare=False, default=None)
+    # A worker process's node holds the token of that basis in the process instead (.remote).
+    start: SavedBasis | int | None = field(compare=False, default=None)
     owner: int = field(compare=False, default=0)
 
 
 class _Worker:
     """One worker of the search: its own master LP (a HiGHS instance and its columns) and pricer,
-    its open nodes, the node it is solving and the saved basis its master sits at."""
+    its open nodes, the node it is solving and the saved basis its master sits at. A worker in a
+    process of its own has no master or pricer here, but the proxy of that process
+    (:class:`.remote.RemoteWorker`)."""
 
-    def __init__(self, index: int, master: BranchMaster, pricer: Pricer) -> None:
-        self.index, self.master, self.pricer = index, master, pricer
+    def __init__(self, index: int, master: Any, pricer: Any, remote: Any = None) -> None:
+        self.index, self.master, self.pricer, self.remote = index, master, pricer, remote
         self.heap: list[_Node] = []
         self.current: _Node | None = None
         self.loaded: SavedBasis | None = None
@@ -486,6 +491,7 @@ class Search:
         column_keep: float = 3.0,
         fixing: bool = False,
         dive_share: float = 0.0,
+        processes: bool = False,
     ) -> None:
         self.order, self.strong, self.trial_iterations = order, strong, trial_iterations
         self.clock = clock
@@ -505,10 +511,13 @@ class Search:
         self.dive_done = False
         self.dive_fleet: int | None = None  # the fleet of the better schedule the dive found
         self.failed = 0  # nodes left open because HiGHS failed on their LP (_NodeFailed)
+        self.errors: list[str] = []  # workers that ended on an unexpected error (Search._loop)
         # The most sorties a schedule with U - 1 UAVs can fly: each keeps a UAV busy 2 + Tc slots
         # or more (the move out, the move home, the charge) of the P (or T + 1) slots.
         self.most_sorties = (incumbent.fleet * busy_slots(instance)) // (2 + instance.charge_slots) + 1
         self.n_workers = max(1, int(workers))
+        # Workers past the first in processes of their own (.remote), where the platform allows.
+        self.processes = processes and os.name == "posix"
         self.workers = [self._worker(0)]  # the others are made when the search runs
         self._local = threading.local()  # which worker this thread is (the caller's: 0)
         self.cond = threading.Condition()  # guards the heaps, the counters and the incumbent
@@ -598,22 +607,63 @@ class Search:
         except KeyboardInterrupt:
             self._halt(interrupted=True)
             return self.finish(True)
-        self.workers += [self._worker(i) for i in range(len(self.workers), self.n_workers)]
+        more = range(len(self.workers), self.n_workers)
+        # No process for a tree the dive closed: starting one costs more than the search then.
+        remote = self.processes and any(n.bound < self.upper for w in self.workers for n in w.heap)
+        self.workers += [self._remote(i) if remote else self._worker(i) for i in more]
         # Every worker in a thread of its own, the caller's too: each gets a HiGHS thread scheduler
         # of its own for its node LPs (uavmilp.milp.highs.run_here), and the caller catches Ctrl-C.
+        # A worker process's thread is its proxy.
         threads = [
-            threading.Thread(target=self._loop, args=(i,), name=SEARCH_THREAD, daemon=True)
-            for i in range(len(self.workers))
+            threading.Thread(
+                target=self._loop if w.remote is None else self._remote_loop,
+                args=(w.index,),
+                name=SEARCH_THREAD,
+                daemon=True,
+            )
+            for w in self.workers
         ]
-        for t in threads:
-            t.start()
-        for t in threads:
-            while t.is_alive():
-                try:
-                    t.join()
-                except KeyboardInterrupt:  # Ctrl-C reaches the calling thread: every worker ends
-                    self._halt(interrupted=True)
+        try:
+            for t in threads:
+                t.start()
+            for t in threads:
+                while t.is_alive():
+                    try:
+                        t.join()
+                    except KeyboardInterrupt:  # Ctrl-C reaches the calling thread: every worker ends
+                        self._halt(interrupted=True)
+        finally:
+            for w in self.workers:
+                if w.remote is not None:
+                    w.remote.close()
         return self.finish(self.interrupted)
+
+    def _remote(self, index: int) -> _Worker:
+        """A worker in a process of its own (.remote), started now: it builds its master while
+        the others search."""
+        from .remote import RemoteWorker, WorkerSpec
+
+        spec = WorkerSpec(
+            self.inst,
+            tuple(self.pool),
+            self.incumbent,
+            self.root_bound,
+            self.threads,
+            self.simplex_strategy,
+            self.columns_per_iteration,
+            self.per_key,
+            self.order,
+            self.strong,
+            self.trial_iterations,
+            self.parent_basis,
+            self.column_cap,
+            self.column_keep,
+            self.fixing,
+        )
+        try:
+            return _Worker(index, None, None, RemoteWorker(spec))
+        except OSError:  # no process to be had: a thread worker
+            return self._worker(index)
 
     def dive_first(self) -> None:
         """The dive before the search (:meth:`dive`), with ``dive_share`` of the time left, once:
@@ -666,13 +716,103 @@ class Search:
                 with self.cond:
                     me.current = None
                     self.cond.notify_all()
-                self.progress.maybe(
-                    f"branch-and-price: {self.nodes} nodes, {self.open_count()} open "
-                    f"({self.open_share():.3g} of the tree), bound {self.bound()}, incumbent {self.upper}",
-                    every_s=2.0,
-                )
+                self._report()
         except KeyboardInterrupt:
             self._halt(interrupted=True)  # the node being solved stays current: it counts as open
+        except Exception as e:  # a worker's error ends the search instead of leaving it waiting
+            # Its node stays current, so it counts as open: the bound stays one of the open tree.
+            with self.cond:
+                self.errors.append(f"{type(e).__name__}: {e}")
+            self._halt(interrupted=False)
+
+    def _report(self) -> None:
+        self.progress.maybe(
+            f"branch-and-price: {self.nodes} nodes, {self.open_count()} open "
+            f"({self.open_share():.3g} of the tree), bound {self.bound()}, incumbent {self.upper}",
+            every_s=2.0,
+        )
+
+    def _remote_loop(self, index: int) -> None:
+        """The proxy of a worker process: it takes nodes as :meth:`_loop` does, has the process
+        solve them, and files the outcome here. If the process fails, its node goes back to the
+        heap for the other workers and the proxy ends."""
+        me = self.workers[index]
+        remote = me.remote
+        assert remote is not None
+
+        def give_up() -> bool:
+            return self.stop or self.left() <= 0
+
+        def done() -> bool:
+            with self.cond:
+                idle = all(w.current is None for w in self.workers) and not any(w.heap for w in self.workers)
+            return give_up() or idle
+
+        if remote.wait_ready(done):
+            while (node := self._next(me)) is not None:
+                try:
+                    reply = self._remote_node(me, node, give_up)
+                except Exception:  # the proxy's own failure: its node stays open for the other workers
+                    reply = None
+                if not self._file(me, node, reply):
+                    break
+                self._report()
+            else:
+                return  # the tree is done
+        remote.close()
+        if done():
+            return
+        # The process did not start or failed: this worker goes on in its thread, as a thread worker.
+        local = self._worker(index)
+        me.master, me.pricer, me.remote = local.master, local.pricer, None
+        self._loop(index)
+
+    def _remote_node(self, me: _Worker, node: _Node, give_up: Callable[[], bool]) -> Any:
+        """Hand ``node`` to ``me``'s process; its reply, or None if it failed or the search stopped."""
+        from .remote import NodeTask
+
+        if node.bound >= self.upper:
+            return _PRUNED
+        with self.cond:
+            self.nodes += 1
+            keep = frozenset(n.start for n in me.heap if isinstance(n.start, int))
+            incumbent = self.incumbent
+        mine = self.parent_basis and node.owner == me.index
+        token = node.start if mine and isinstance(node.start, int) else None
+        remote = me.remote
+        news = None if incumbent is remote.sent else incumbent  # the process has every earlier one
+        remote.sent = incumbent
+        task = NodeTask(node.rows, node.bound, -node.neg_depth, token, keep, self.left(), news)
+        reply = remote.solve(task, give_up)
+        if reply is not None and reply.schedule is not None:
+            self.offer(reply.schedule)
+        return reply
+
+    def _file(self, me: _Worker, node: _Node, reply: Any) -> bool:
+        """File a worker process's ``reply`` for ``node``; False when the proxy should end (the
+        node then stays open in ``me``'s heap, without a basis if the process failed)."""
+        with self.cond:
+            me.current = None
+            self.cond.notify_all()
+            if reply is _PRUNED:
+                return True
+            if reply is None or reply.kind == "open":
+                if reply is None:
+                    node.start = None
+                heapq.heappush(me.heap, node)
+                if reply is not None:
+                    self.stop = True  # out of time in the process: every worker ends, as in _loop
+                return False
+            self.fixed += reply.fixed
+            self.purged += reply.purged
+            self.stuck += reply.stuck
+            if reply.kind == "failed":
+                self.stuck.append((node.bound, -node.neg_depth))
+                self.failed += 1
+            for rows, bound, depth, token in reply.children:
+                self.count += 1
+                heapq.heappush(me.heap, _Node(bound, -depth, -self.count, rows, token, me.index))
+            return True
 
     def _next(self, me: _Worker) -> _Node | None:
         with self.cond:
@@ -725,6 +865,8 @@ class Search:
             )
         if self.failed:
             msg += f" ({self.failed} node LPs failed in HiGHS and stay open)"
+        if self.errors:
+            msg += f" (a worker ended on an error, its node open: {self.errors[0]})"
         self.progress.say(msg)
         return SearchOutcome(
             schedule=self.incumbent,
@@ -734,7 +876,7 @@ class Search:
             closed=closed,
             interrupted=interrupted,
             seconds=round(time.perf_counter() - self.t0, 4),
-            columns=max(len(w.master.flights) for w in self.workers),
+            columns=max(len(w.master.flights) for w in self.workers if w.master is not None),
             message=msg,
             dropped=self.purged,
             fixed=self.fixed,
@@ -807,7 +949,8 @@ class Search:
         with self.cond:
             self.nodes += 1
         mine = self.parent_basis and node.owner == self._me().index
-        value, x, in_use, duals = self.node_lp(node.rows, node.start if mine else None)
+        start = node.start if mine and isinstance(node.start, SavedBasis) else None
+        value, x, in_use, duals = self.node_lp(node.rows, start)
         b = ceil_bound(value)
         bound = max(node.bound, b if b is not None else node.bound)
         if bound >= self.upper:
@@ -888,7 +1031,9 @@ class Search:
         with self.cond:  # another worker may take a node from this heap meanwhile
             cols = np.asarray(master.flight_cols, dtype=np.int64)
             protect = np.zeros(master.columns, dtype=bool)
-            saved = {id(n.start): n.start.cols for n in me.heap if n.start is not None}  # siblings share one
+            saved = {
+                id(n.start): n.start.cols for n in me.heap if isinstance(n.start, SavedBasis)
+            }  # siblings share one
             bases = [master.h.getBasis().col_status, *saved.values()]
             for status in bases:
                 protect[: len(status)] |= np.fromiter((s == basic for s in status), dtype=bool, count=len(status))
@@ -902,7 +1047,7 @@ class Search:
             keep = master.drop(cols[worst])
             remapped: dict[int, SavedBasis] = {}  # children of one node share one basis object
             for n in me.heap:
-                if n.start is not None:
+                if isinstance(n.start, SavedBasis):
                     n.start = remapped.setdefault(id(n.start), n.start.without(keep))
             self.purged += len(worst)
 
