@@ -49,6 +49,7 @@ from .decode import decode
 from .flight import Flight, busy_slots, flights_of, period_of
 from .master import Master, SavedBasis, reduced_cost, time_left
 from .pricing import RC_TOL, OutOfTimeInPricing, Pricer
+from .remote import NodeTask, RemoteWorker, WorkerSpec
 
 Arc = tuple[int, int, int]  # (slot, src, dst); src == dst a cover, 0 the station
 
@@ -641,8 +642,6 @@ class Search:
     def _remote(self, index: int) -> _Worker:
         """A worker in a process of its own (.remote), started now: it builds its master while
         the others search."""
-        from .remote import RemoteWorker, WorkerSpec
-
         spec = WorkerSpec(
             self.inst,
             tuple(self.pool),
@@ -769,8 +768,6 @@ class Search:
 
     def _remote_node(self, me: _Worker, node: _Node, give_up: Callable[[], bool]) -> Any:
         """Hand ``node`` to ``me``'s process; its reply, or None if it failed or the search stopped."""
-        from .remote import NodeTask
-
         if node.bound >= self.upper:
             return _PRUNED
         with self.cond:
