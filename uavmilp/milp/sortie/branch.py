@@ -733,8 +733,8 @@ class Search:
 
     def _remote_loop(self, index: int) -> None:
         """The proxy of a worker process: it takes nodes as :meth:`_loop` does, has the process
-        solve them, and files the outcome here. If the process fails, its node goes back to the
-        heap for the other workers and the proxy ends."""
+        solve them, and files the outcome here. If the process does not start or fails, its node
+        goes back to the heap and the worker goes on in this thread, as a thread worker."""
         me = self.workers[index]
         remote = me.remote
         assert remote is not None
