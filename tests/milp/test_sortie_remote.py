@@ -98,10 +98,14 @@ def test_a_worker_process_that_dies_loses_no_node(monkeypatch):
     assert got.closed and got.bound == 6 and got.schedule.fleet == 6 and verify(inst, got.schedule).ok
 
 
-def test_a_deadline_ends_the_worker_processes_with_the_tree_open():
+def test_a_deadline_stops_the_worker_process():
+    """Half a second for a tree the process cannot join before its end: the search stops at the
+    deadline (closed or open at the root's bound) and the process it started is not running."""
     search = _search(_periodic_gap(), deadline=time.perf_counter() + 0.5, workers=2, processes=True)
     got = search.run()
-    assert not got.interrupted and got.schedule.fleet == 6 and got.bound in (5, 6)
+    assert len(_processes(search)) == 1  # it was started
+    assert not got.interrupted and got.schedule.fleet == 6
+    assert got.bound == 6 if got.closed else got.bound == 5
     assert all(p.poll() is not None for p in _processes(search))
 
 
@@ -113,19 +117,37 @@ def test_the_worker_process_does_not_run_the_callers_script_again(tmp_path):
     script.write_text(
         textwrap.dedent(
             f"""
+            import time
             from uavmilp import MilpParams, solve
             from uavmilp.generate import generate
+            from uavmilp.milp.sortie.branch import _PRUNED, Search
             with open({str(log)!r}, "a") as f:
                 f.write("run\\n")
-            r = solve(generate("random", n=3, seed=2, horizon=8, mode="periodic"), "milp",
+            solved = []  # the nodes the worker process solved
+            file, solve_node = Search._file, Search.solve_node
+            def filed(self, me, node, reply):
+                if reply is not None and reply is not _PRUNED:
+                    solved.append(reply.kind)
+                return file(self, me, node, reply)
+            def held(self, node):  # the tree is small: worker 0 waits for the process below the root
+                t0 = time.perf_counter()
+                while node.neg_depth < 0 and self._me().index == 0 and time.perf_counter() - t0 < 30:
+                    r = self.workers[1].remote
+                    if r is None or r.ready:
+                        break
+                    time.sleep(0.05)
+                time.sleep(0.2 if node.neg_depth < 0 and self._me().index == 0 else 0)
+                return solve_node(self, node)
+            Search._file, Search.solve_node = filed, held
+            r = solve(generate("random", n=3, seed=1, horizon=14), "milp",
                       MilpParams(formulation="sortie", threads=2, time_limit_s=60))
-            print(r.status, r.uavs, r.bound)
+            print(r.status, r.uavs, r.bound, len(solved) > 0)
             """
         )
     )
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["optimal", "6", "6"]
+    assert out.stdout.split() == ["optimal", "6", "6", "True"]  # the worker process solved nodes
     assert log.read_text() == "run\n"
 
 
@@ -138,6 +160,20 @@ def test_a_worker_process_that_cannot_start_leaves_a_thread_worker(monkeypatch):
     got = search.run()
     assert got.closed and got.bound == 6 and got.schedule.fleet == 6 and verify(inst, got.schedule).ok
     assert search.workers[1].remote is None and search.workers[1].master is not None
+
+
+def test_the_worker_spec_forwards_every_option_the_search_takes_from_its_caller():
+    """A worker process builds its Search from the spec: an option of Search that the spec does not
+    carry would make the process search differently. The ones left out are the search's own
+    (its deadline, progress, clock, node limit, root rows, workers, dive) or are the instance's."""
+    import dataclasses
+    import inspect
+
+    from uavmilp.milp.sortie.remote import WorkerSpec
+
+    own = {"deadline", "progress", "clock", "node_limit", "rows", "workers", "dive_share", "processes"}
+    options = set(inspect.signature(Search.__init__).parameters) - {"self"} - own
+    assert options == {f.name for f in dataclasses.fields(WorkerSpec)}
 
 
 def test_worker_processes_are_a_sortie_option():
