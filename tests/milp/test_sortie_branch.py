@@ -556,10 +556,11 @@ def test_a_periodic_search_out_of_time_gives_feasible_and_the_root_bound(monkeyp
 
 
 def test_a_periodic_time_limit_leaves_the_tree_open_with_a_valid_bound():
-    """grid-3x3-P24 (optimum 16, tests/milp/test_sortie_cycle.py): three seconds are not enough to
-    close the tree; the answer is feasible, its bound the root's 15, and nodes ran."""
+    """grid-3x3-P24 (optimum 16, tests/milp/test_sortie_cycle.py): without the time-reversal split
+    (which closes it in about 2.4 s), three seconds are not enough to close the tree; the answer is
+    feasible, its bound the root's 15, and nodes ran."""
     inst = generate("grid", rows=3, cols=3, horizon=24, mode="periodic")
-    out = Sortie(threads=1).solve(
+    out = Sortie(threads=1, mirror=False).solve(
         inst, fleet_bound=combinatorial_bound(inst) or 1, warm=_warm(inst), time_limit_s=3.0, progress=silent()
     )
     assert out.nodes >= 1 and out.open_nodes >= 1 and not out.tree_closed

@@ -52,7 +52,7 @@ from ...schedule import Schedule
 from ...verify import verify
 from ..highs import ceil_bound, set_start, solve_mip
 from .branch import FAMILIES, ORDER, PERIODIC_ORDER, PERIODIC_STRONG, STRONG, TRIAL_ITERATIONS, Search, SearchOutcome
-from .cycle import periodic_rows
+from .cycle import mirror_split, periodic_rows
 from .decode import decode, decode_periodic
 from .flight import Flight, busy_slots, cover_slots, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost, time_left
@@ -274,6 +274,7 @@ class Sortie:
         cycle_cuts: bool = True,
         fix_rotation: bool = True,
         shortest_stay: bool = True,
+        mirror: bool = True,
         column_cap: float | None = None,
         periodic_column_cap: float | None = COLUMN_CAP,
         column_keep: float = COLUMN_KEEP,
@@ -323,6 +324,7 @@ class Sortie:
         self.cycle_cuts = cycle_cuts
         self.fix_rotation = fix_rotation
         self.shortest_stay = shortest_stay
+        self.mirror = mirror
         check_int("strong_branching", strong_branching, minimum=1)
         self.strong_branching = strong_branching
         check_int("periodic_strong_branching", periodic_strong_branching, minimum=1)
@@ -494,6 +496,10 @@ class _Run:
         pool = [] if self.master is None else list(self.master.flights)
         mode = self.form.mode_options(self.inst)
         self.progress.say(f"branch-and-price from bound {root} to incumbent {best.fleet}")
+        form = self.form
+        rows = periodic_rows(self.inst, form.cycle_cuts, form.fix_rotation, form.shortest_stay, form.mirror)
+        # The root's children fixing the shortest stay, where time reversal is a symmetry (.cycle).
+        split = mirror_split(self.inst) if form.mirror and any(r.what == "stay" for r in rows) else ()
         self.searching = Search(
             self.inst,
             pool,
@@ -510,12 +516,8 @@ class _Run:
             clock=self.clock,
             strong=mode.strong,
             trial_iterations=self.form.trial_iterations,
-            rows=periodic_rows(
-                self.inst,
-                cuts=self.form.cycle_cuts,
-                rotation=self.form.fix_rotation,
-                shortest_stay=self.form.shortest_stay,
-            ),
+            rows=rows,
+            split=split,
             workers=self.workers,
             processes=self.form.worker_processes,
             parent_basis=mode.parent_basis,

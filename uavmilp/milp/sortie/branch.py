@@ -52,6 +52,8 @@ from .pricing import RC_TOL, OutOfTimeInPricing, Pricer
 from .remote import NodeTask, RemoteWorker, WorkerSpec
 
 Arc = tuple[int, int, int]  # (slot, src, dst); src == dst a cover, 0 the station
+# A branching row's left-hand side: the actions counted once, and (action, coefficient) pairs.
+Quantity = tuple[frozenset[Arc], frozenset[tuple[Arc, int]]]
 
 _INT_TOL = 1e-6  # a flow within this of an integer is integral
 _ART_IN_USE = 1e-9
@@ -103,12 +105,22 @@ def _slot(t: int, period: int | None) -> int:
 @dataclass(frozen=True)
 class BranchRow:
     """A branching constraint: the sorties using an action of ``arcs`` number ``<= rhs`` or ``>= rhs``
-    (periodic mode: each counted as often as it takes one, every pass round the cycle)."""
+    (periodic mode: each counted as often as it takes one, every pass round the cycle).
+
+    ``terms`` add (action, coefficient) pairs to the sum: a sortie then counts the coefficient
+    for every use of the action (the mirror row of :mod:`.cycle`). Each is still a cost on one
+    action in the pricing."""
 
     what: str  # "depart", "arrive", "move"; at the root, "cut", "rotation" or "stay" (.cycle); FIX (<= 0)
     arcs: frozenset[Arc]
     sense: str  # "<=" or ">="
     rhs: int
+    terms: frozenset[tuple[Arc, int]] = frozenset()
+
+    @property
+    def key(self) -> Quantity:
+        """The row's left-hand side: nodes bounding the same sum share one row of the master."""
+        return self.arcs, self.terms
 
 
 @dataclass(frozen=True)
@@ -180,9 +192,11 @@ class BranchMaster(Master):
         # Node LPs take tens of milliseconds: run in place, without Python callbacks, they leave the
         # GIL to the other workers (400 nodes of grid-3x3-P36 on two workers: 31 s, 36 s with them).
         self.direct_runs = True
-        self.quantities: list[frozenset[Arc]] = []
-        self.index: dict[frozenset[Arc], int] = {}
-        self.arc_rows: dict[Arc, list[int]] = {}  # per action, the quantities whose set holds it
+        self.quantities: list[Quantity] = []
+        self.index: dict[Quantity, int] = {}
+        # Per action, the quantities counting it, with its coefficient in each.
+        self.arc_rows: dict[Arc, list[tuple[int, int]]] = {}
+        self.coefficients: list[dict[Arc, int]] = []  # per quantity, each action's coefficient
         self.branch: tuple[BranchRow, ...] = ()
         self.flight_cols: list[int] = []
         self.flight_arcs: list[tuple[Arc, ...]] = []  # per flight, its actions (a multiset in periodic mode)
@@ -216,10 +230,11 @@ class BranchMaster(Master):
             return rows, coef
         uses: dict[int, int] = {}
         for a in arcs:
-            for k in self.arc_rows.get(a, ()):
-                uses[k] = uses.get(k, 0) + 1
-        extra = [self.rows + k for k in sorted(uses)]
-        times = [float(uses[k]) for k in sorted(uses)]
+            for k, c in self.arc_rows.get(a, ()):
+                uses[k] = uses.get(k, 0) + c
+        ks = [k for k in sorted(uses) if uses[k]]
+        extra = [self.rows + k for k in ks]
+        times = [float(uses[k]) for k in ks]
         # Horizon mode: a sortie uses at most one arc of each branching set (coefficient 1); periodic
         # mode: as often as it passes the set's slots mod P (docs/formulation.md).
         return np.concatenate([rows, np.array(extra, dtype=np.int32)]).astype(np.int32), np.concatenate(
@@ -261,11 +276,12 @@ class BranchMaster(Master):
         self.columns = int(keep.sum())
         return keep
 
-    def _new_quantity(self, q: frozenset[Arc]) -> None:
-        """A free row for the flow through ``q`` (every column's coefficient) and its artificials."""
+    def _new_quantity(self, q: Quantity) -> None:
+        """A free row for the sum ``q`` (every column's coefficient) and its artificials."""
         h = self.h
         row = self.rows + len(self.quantities)
-        uses = [(self.flight_cols[i], _uses(a, q)) for i, a in enumerate(self.flight_arcs)]
+        coef = _coefficients(q)
+        uses = [(self.flight_cols[i], _uses(a, coef)) for i, a in enumerate(self.flight_arcs)]
         cols = [c for c, m in uses if m]
         vals = [float(m) for _, m in uses if m]
         h.addRow(-math.inf, math.inf, len(cols), np.array(cols, dtype=np.int32), np.array(vals, dtype=float))
@@ -274,9 +290,10 @@ class BranchMaster(Master):
             self.art_cols.append(self.columns)
             self.columns += 1
         self.index[q] = len(self.quantities)
-        for a in q:
-            self.arc_rows.setdefault(a, []).append(len(self.quantities))
+        for a, c in coef.items():
+            self.arc_rows.setdefault(a, []).append((len(self.quantities), c))
         self.quantities.append(q)
+        self.coefficients.append(coef)
 
     def set_rows(self, rows: tuple[BranchRow, ...], art_cost: float) -> None:
         """The node's branching rows: their flows bounded, every other flow free; the columns of
@@ -284,13 +301,13 @@ class BranchMaster(Master):
         self.hold(r for r in rows if r.what == FIX)
         rows = tuple(r for r in rows if r.what != FIX)
         for r in rows:
-            if r.arcs not in self.index:
-                self._new_quantity(r.arcs)
+            if r.key not in self.index:
+                self._new_quantity(r.key)
         self.branch = rows
         k = len(self.quantities)
         lower, upper = np.full(k, -math.inf), np.full(k, math.inf)
         for r in rows:
-            i = self.index[r.arcs]
+            i = self.index[r.key]
             if r.sense == "<=":
                 upper[i] = min(upper[i], float(r.rhs))
             else:
@@ -380,10 +397,10 @@ class BranchMaster(Master):
         if not self.quantities and not self.forbidden.any():
             return None
         cost = np.zeros(self.arc_shape)
-        for q, yr in zip(self.quantities, y):
+        for coef, yr in zip(self.coefficients, y):
             if yr != 0.0:
-                for t, a, b in q:
-                    cost[t, a, b] -= yr
+                for (t, a, b), c in coef.items():
+                    cost[t, a, b] -= c * yr
         cost.reshape(-1)[self.forbidden] = math.inf  # fixed out of the node: no sortie may take them
         return cost
 
@@ -408,9 +425,19 @@ class BranchMaster(Master):
         return bool(x[self.art_cols].max() > _ART_IN_USE)
 
 
-def _uses(arcs: tuple[Arc, ...], q: frozenset[Arc]) -> int:
-    """How many of a sortie's actions lie in the branching set ``q`` (its coefficient in q's row)."""
-    return sum(1 for a in arcs if a in q)
+def _coefficients(q: Quantity) -> dict[Arc, int]:
+    """Each action's coefficient in the sum ``q`` (actions whose terms cancel left out)."""
+    arcs, terms = q
+    coef = dict.fromkeys(arcs, 1)
+    for a, c in terms:
+        coef[a] = coef.get(a, 0) + c
+    return {a: c for a, c in coef.items() if c}
+
+
+def _uses(arcs: tuple[Arc, ...], coef: dict[Arc, int]) -> int:
+    """A sortie's coefficient in a branching row: its actions' coefficients there, each as often as
+    it takes the action."""
+    return sum(coef.get(a, 0) for a in arcs)
 
 
 def reduced_cost_at(
@@ -493,8 +520,12 @@ class Search:
         fixing: bool = False,
         dive_share: float = 0.0,
         processes: bool = False,
+        split: tuple[tuple[tuple[BranchRow, ...], int], ...] = (),
     ) -> None:
         self.order, self.strong, self.trial_iterations = order, strong, trial_iterations
+        # The root's children, (their rows, their depth), in place of its first branching
+        # (.cycle.mirror_split); none: the root branches as every node does.
+        self.split = split
         self.clock = clock
         self.inst, self.progress, self.deadline = instance, progress, deadline
         self.incumbent = incumbent
@@ -658,6 +689,7 @@ class Search:
             self.column_cap,
             self.column_keep,
             self.fixing,
+            self.split,
         )
         try:
             return _Worker(index, None, None, RemoteWorker(spec))
@@ -967,6 +999,10 @@ class Search:
         self.purge()
         rows = self.fix(node.rows, value, duals) if self.fixing else node.rows
         basis = self.loaded = self.master.save_basis() if self.parent_basis else None
+        if self.split and node.neg_depth == 0:
+            for extra, depth in self.split:
+                self.push((*rows, *extra), bound, depth, basis)
+            return
         row = self.choose(support, rows)
         if row is None:
             self.node_mip(node)

@@ -28,11 +28,13 @@ Each is a :class:`~.branch.BranchRow` at the root of the search, so every node k
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from ...energy import slots_upper
 from ...instance import SlottedInstance
-from .branch import BranchRow
+from .branch import Arc, BranchRow
 from .flight import cheapest_moves
 
 
@@ -49,7 +51,7 @@ def stay_slots(instance: SlottedInstance) -> np.ndarray:
     return out
 
 
-def moves_into(instance: SlottedInstance, j: int, slots: range) -> frozenset[tuple[int, int, int]]:
+def moves_into(instance: SlottedInstance, j: int, slots: Iterable[int]) -> frozenset[tuple[int, int, int]]:
     """The cycle's moves into subarea j in ``slots`` (from the station or another subarea)."""
     return frozenset((t, s, j) for t in slots for s in range(instance.subareas + 1) if s != j)
 
@@ -107,24 +109,112 @@ def shortest_stay_row(instance: SlottedInstance) -> BranchRow | None:
     return BranchRow("stay", moves_into(instance, star, range(1, m + 1)), ">=", 1)
 
 
+def mirrored(arc: Arc, s: int, period: int) -> Arc:
+    """The action ``arc`` of a schedule, in that schedule reversed in time about the stay in slots
+    1..s: slot t becomes slot s + 1 - t (mod P) and a move from a to b one from b to a."""
+    t, a, b = arc
+    return (s + 1 - t) % period, b, a
+
+
+def is_mirror_symmetric(instance: SlottedInstance) -> bool:
+    """Periodic mode with a symmetric move-energy matrix: a schedule reversed in time is one too,
+    with the same fleet (docs/formulation.md, "Time reversal")."""
+    move = np.asarray(instance.move_energy, dtype=float)
+    return instance.mode == "periodic" and bool(np.array_equal(move, move.T))
+
+
+def mirror_row(instance: SlottedInstance, s: int) -> BranchRow:
+    """With the stay at j* in slots 1..s: the departures and the flights home in the half cycle
+    after slot s, the u-th slot after it weighing h + 1 - u (h = P // 2 - 1), less the same
+    actions reversed (:func:`mirrored`), is at least 0.
+
+    Reversing a schedule about that stay keeps every row of the root's child that fixes it
+    (:func:`mirror_split`) and negates this sum, so one of the two schedules meets the row: the one
+    whose sorties begin and end sooner after the stay than before it. It is an ordering between a
+    schedule and its reversal, not a property of either; the weights only decide which of the two
+    is kept (docs/formulation.md, "Time reversal")."""
+    p, n = instance.horizon, instance.subareas
+    h = p // 2 - 1
+    terms: dict[Arc, int] = {}
+    for u in range(1, h + 1):
+        t = (s + u) % p
+        for j in range(1, n + 1):
+            for arc in ((t, 0, j), (t, j, 0)):
+                for a, c in ((arc, h + 1 - u), (mirrored(arc, s, p), u - h - 1)):
+                    terms[a] = terms.get(a, 0) + c
+    return BranchRow("mirror", frozenset(), ">=", 0, frozenset((a, c) for a, c in terms.items() if c))
+
+
+def shortest_rows(instance: SlottedInstance, s: int) -> tuple[BranchRow, ...]:
+    """With the stay at j* in slots 1..s a shortest one: every s slots in a row hold at most one
+    move into j* (no stay is shorter), and the cycle at most floor(P / s)."""
+    star = rotation_subarea(instance)
+    assert star is not None
+    p = instance.horizon
+    if s < 2:
+        return ()
+    windows = (moves_into(instance, star, [(t + k) % p for k in range(s)]) for t in range(s, p + 1))
+    rows = tuple(BranchRow("shortest", q, "<=", 1) for q in windows)
+    return (*rows, BranchRow("shortest", moves_into(instance, star, range(p)), "<=", p // s))
+
+
+def mirror_split(instance: SlottedInstance) -> tuple[tuple[tuple[BranchRow, ...], int], ...]:
+    """The root's children in periodic mode, where schedules reversed in time are schedules
+    (:func:`is_mirror_symmetric`) and the shortest-stay row is kept.
+
+    Child s = 1..m: the first move into j* after slot 0 is in slot s, and the stay in slots 1..s is
+    a shortest stay of j* (:func:`shortest_rows`); both are valid for one rotation of every
+    schedule, as the root's rows are, and both hold for the schedule reversed about that stay, so
+    the child takes :func:`mirror_row` too. Each child comes with its depth, as a chain of two-way
+    splits (s, or later) would give it, so the shares of the tree still sum to 1. None where m < 2
+    (the mirror row is then a root row, :func:`periodic_rows`), or where a row is missing."""
+    star = rotation_subarea(instance)
+    m = None if star is None else shortest_stay_slots(instance, star)
+    if star is None or m is None or m < 2 or not is_mirror_symmetric(instance):
+        return ()
+    out = []
+    for s in range(1, m + 1):
+        rows = [BranchRow("relief", moves_into(instance, star, range(s, s + 1)), ">=", 1)]
+        if s > 1:
+            rows.append(BranchRow("relief", moves_into(instance, star, range(1, s)), "<=", 0))
+        out.append(((*rows, *shortest_rows(instance, s), mirror_row(instance, s)), min(s, m - 1)))
+    return tuple(out)
+
+
 def periodic_rows(
-    instance: SlottedInstance, cuts: bool = True, rotation: bool = True, shortest_stay: bool = True
+    instance: SlottedInstance,
+    cuts: bool = True,
+    rotation: bool = True,
+    shortest_stay: bool = True,
+    mirror: bool = True,
 ) -> tuple[BranchRow, ...]:
     """The root rows of the periodic search (none in horizon mode); ``shortest_stay`` only with
-    ``rotation``, since both rows pick the same rotation."""
+    ``rotation``, since both rows pick the same rotation, and ``mirror`` only with both: the mirror
+    row where the shortest stay lasts one slot (elsewhere it comes with :func:`mirror_split`)."""
     if instance.mode != "periodic":
         return ()
-    rows = cycle_cuts(instance) if cuts else ()
-    extra = (rotation_row(instance), shortest_stay_row(instance) if shortest_stay else None) if rotation else ()
-    return (*rows, *(row for row in extra if row is not None))
+    rows = list(cycle_cuts(instance) if cuts else ())
+    if not rotation:
+        return tuple(rows)
+    stay = shortest_stay_row(instance) if shortest_stay else None
+    rows += [row for row in (rotation_row(instance), stay) if row is not None]
+    star = rotation_subarea(instance)
+    if stay is not None and mirror and star is not None and shortest_stay_slots(instance, star) == 1:
+        rows += [mirror_row(instance, 1)] if is_mirror_symmetric(instance) else []
+    return tuple(rows)
 
 
 __all__ = [
     "cycle_cuts",
+    "is_mirror_symmetric",
+    "mirror_row",
+    "mirror_split",
+    "mirrored",
     "moves_into",
     "periodic_rows",
     "rotation_row",
     "rotation_subarea",
+    "shortest_rows",
     "shortest_stay_row",
     "shortest_stay_slots",
     "stay_slots",

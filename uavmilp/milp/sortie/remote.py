@@ -63,6 +63,7 @@ class WorkerSpec:
     column_cap: float | None
     column_keep: float
     fixing: bool
+    split: tuple[tuple[tuple[BranchRow, ...], int], ...]
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,7 @@ class _ChildSearch(Search):
             column_cap=spec.column_cap,
             column_keep=spec.column_keep,
             fixing=spec.fixing,
+            split=spec.split,
         )
         self.children.clear()  # the root Search.__init__ pushes: the search's process holds it
         self.dive_done = True
