@@ -4,8 +4,10 @@ raise the LP, and the search proves what the aggregated model proves."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -13,12 +15,17 @@ from hypothesis import strategies as st
 from uavmilp import solve, verify
 from uavmilp.bounds import combinatorial_bound
 from uavmilp.generate import generate
+from uavmilp.instance import uniform_instance
 from uavmilp.milp.highs import run
 from uavmilp.milp.params import MilpParams
 from uavmilp.milp.sortie import Sortie
 from uavmilp.milp.sortie.branch import BranchMaster, BranchRow, Search, arcs_of
 from uavmilp.milp.sortie.cycle import (
     cycle_cuts,
+    is_mirror_symmetric,
+    mirror_row,
+    mirror_split,
+    mirrored,
     moves_into,
     periodic_rows,
     rotation_row,
@@ -27,8 +34,10 @@ from uavmilp.milp.sortie.cycle import (
     shortest_stay_slots,
     stay_slots,
 )
-from uavmilp.milp.sortie.flight import flights_of
+from uavmilp.milp.sortie.decode import decode
+from uavmilp.milp.sortie.flight import Flight, flights_of
 from uavmilp.progress import Clock, silent
+from uavmilp.schedule import MOVE
 
 from .test_sortie_branch import periodic_sorties  # the brute force over every periodic sortie
 
@@ -197,7 +206,7 @@ def test_a_periodic_search_without_the_rows_or_with_them_proves_the_same_optimum
     the aggregated model's MIP agrees (tests/milp/test_sortie_branch.py)."""
     inst = generate("random", n=3, seed=2, horizon=8, mode="periodic")
     warm = solve(inst, "spares").schedule
-    for kw in ({}, {"cycle_cuts": False, "fix_rotation": False, "periodic_order": ("move",)}):
+    for kw in ({}, {"mirror": False}, {"cycle_cuts": False, "fix_rotation": False, "periodic_order": ("move",)}):
         out = Sortie(threads=1, **kw).solve(
             inst, fleet_bound=combinatorial_bound(inst) or 1, warm=warm, time_limit_s=60, progress=silent()
         )
@@ -297,3 +306,169 @@ def test_only_the_periodic_search_starts_nodes_from_their_parents_basis(monkeypa
         warm = solve(inst, "spares").schedule
         Sortie(threads=1, node_limit=1).solve(inst, fleet_bound=1, warm=warm, time_limit_s=30, progress=silent())
     assert seen == [True, False]
+
+
+# Time reversal (docs/formulation.md, "Time reversal"): with symmetric move energies a periodic
+# schedule reversed in time is one too, so the root splits on the shortest stay of j* and each child
+# keeps one of every schedule and its reversal.
+
+
+def _rotated(flights: list[Flight], r: int, p: int) -> list[Flight]:
+    """The sorties of the schedule rotated by -r slots."""
+    return [Flight((f.depart - r) % p, (f.depart - r) % p + f.arrive - f.depart, f.actions) for f in flights]
+
+
+def _reversed(flights: list[Flight], s: int, p: int) -> list[Flight]:
+    """The sorties of the schedule reversed about the stay in slots 1..s (slot t to s + 1 - t)."""
+    out = []
+    for f in flights:
+        acts = tuple((k, b, a) if k == MOVE else (k, a, b) for k, a, b in reversed(f.actions))
+        depart = (s + 1 - f.arrive) % p
+        out.append(Flight(depart, depart + f.arrive - f.depart, acts))
+    return out
+
+
+def _lhs(row: BranchRow, flights: list[Flight], p: int) -> int:
+    """A row's left-hand side over a schedule's sorties."""
+    return sum(1 if a in row.arcs else 0 for f in flights for a in arcs_of(f, p)) + sum(
+        c for f in flights for a in arcs_of(f, p) for b, c in row.terms if a == b
+    )
+
+
+def _meets(row: BranchRow, flights: list[Flight], p: int) -> bool:
+    v = _lhs(row, flights, p)
+    return v <= row.rhs if row.sense == "<=" else v >= row.rhs
+
+
+def _at_a_relief(inst, schedule) -> tuple[list[Flight], int]:
+    """The schedule's sorties rotated so that they meet the rotation row and the shortest-stay row
+    (a move into j* in slot 0, the next in one of slots 1..m), and the slot s of that next move."""
+    p, star = inst.horizon, rotation_subarea(inst)
+    m = shortest_stay_slots(inst, star)
+    flights = flights_of(schedule)
+    moves = sorted({t for f in flights for (t, a, b) in arcs_of(f, p) if b == star and a != star})
+    gaps = {r: (moves[(i + 1) % len(moves)] - r) % p or p for i, r in enumerate(moves)}
+    r = next(t for t in moves if gaps[t] <= m)
+    return _rotated(flights, r, p), gaps[r]
+
+
+def test_a_reversed_move_goes_the_other_way_about_the_stay():
+    """Slot t becomes s + 1 - t mod P, source and destination swap, and twice is the identity."""
+    assert mirrored((3, 0, 2), 2, 8) == (0, 2, 0)
+    assert mirrored((0, 4, 4), 3, 10) == (4, 4, 4)
+    for arc in [(t, a, b) for t in range(7) for a in range(3) for b in range(3)]:
+        assert mirrored(mirrored(arc, 4, 7), 4, 7) == arc
+
+
+@pytest.mark.parametrize(
+    "inst",
+    [
+        generate("grid", rows=3, cols=3, horizon=24, mode="periodic"),
+        generate("grid", rows=3, cols=3, horizon=36, mode="periodic"),
+        generate("random", n=5, seed=3, horizon=17, mode="periodic"),
+        generate("random", n=3, seed=2, horizon=8, mode="periodic"),
+    ],
+    ids=lambda i: i.name,
+)
+@pytest.mark.parametrize("method", ["spares", "cle", "cycles-opt"])
+def test_a_verified_schedule_and_its_reversal_fall_in_one_child_and_one_meets_the_mirror_row(inst, method):
+    """The argument of the split, on real schedules: rotated to meet the root's rows, the schedule
+    meets every row of one child but the mirror row; reversed about slots 1..s it is still a
+    schedule with the same fleet and meets them too; the mirror row's sums are each other's
+    negatives, so one of the two meets it."""
+    split = mirror_split(inst)
+    assert split and sum(2.0**-d for _, d in split) == 1.0  # the children's shares: the whole tree
+    r = solve(inst, method)
+    if r.schedule is None:
+        pytest.skip(f"{method} gives no schedule here")
+    assert verify(inst, r.schedule).ok
+    p = inst.horizon
+    flights, s = _at_a_relief(inst, r.schedule)
+    back = _reversed(flights, s, p)
+    reversed_schedule = decode(inst, back)
+    assert verify(inst, reversed_schedule).ok and reversed_schedule.fleet == r.schedule.fleet
+    rows, _ = split[s - 1]
+    for sorties in (flights, back):
+        assert all(_meets(row, sorties, p) for row in (*periodic_rows(inst), *rows) if row.what != "mirror")
+    mirror = [row for row in rows if row.what == "mirror"]
+    assert len(mirror) == 1 and mirror[0] == mirror_row(inst, s)
+    assert _lhs(mirror[0], flights, p) == -_lhs(mirror[0], back, p)
+    assert _meets(mirror[0], flights, p) or _meets(mirror[0], back, p)
+
+
+@pytest.mark.parametrize(
+    ("inst", "fleet"),
+    [
+        (generate("random", n=2, seed=1, horizon=6, mode="periodic"), 4),  # j* = 1, D = 5, m = 3
+        (generate("random", n=2, seed=2, horizon=9, mode="periodic"), 4),  # j* = 2, D = 6, m = 4
+        (generate("random", n=3, seed=4, horizon=7, mode="periodic"), 6),  # j* = 1, D = 5, m = 3
+        (generate("random", n=3, seed=2, horizon=8, mode="periodic"), 6),  # j* = 2, D = 7, m = 4
+    ],
+    ids=lambda v: getattr(v, "name", str(v)),
+)
+def test_the_split_loses_no_fleet_over_every_sortie(inst, fleet):
+    """Over every sortie, the least fleet of the best child (root rows, the child's rows and its
+    mirror row) is the least fleet without any row: the children split the root's schedules, and
+    the mirror row keeps one of each schedule and its reversal."""
+    split = mirror_split(inst)
+    assert len(split) == shortest_stay_slots(inst, rotation_subarea(inst))
+    children = [_mip_over_every_sortie(inst, (*periodic_rows(inst), *rows)) for rows, _ in split]
+    assert min(children) == _mip_over_every_sortie(inst, ()) == fleet
+
+
+@pytest.mark.slow
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(n=st.integers(2, 3), seed=st.integers(1, 40), period=st.integers(4, 9))
+def test_the_split_loses_no_fleet_on_any_small_cycle(n, seed, period):
+    """Random small cycles: over every sortie, the best child of the split keeps the least fleet."""
+    inst = generate("random", n=n, seed=seed, horizon=period, mode="periodic")
+    split = mirror_split(inst)
+    assume(split and len(periodic_sorties(inst)) <= 12_000)
+    best = min(_mip_over_every_sortie(inst, (*periodic_rows(inst), *rows)) for rows, _ in split)
+    assert best == _mip_over_every_sortie(inst, ())
+
+
+def test_no_split_where_the_moves_cost_more_one_way():
+    """An asymmetric move-energy matrix: a reversed schedule may break the battery, so neither the
+    split nor a mirror row; horizon mode has neither either."""
+    inst = generate("grid", rows=3, cols=3, horizon=24, mode="periodic")
+    assert is_mirror_symmetric(inst) and mirror_split(inst)
+    move = np.array(inst.move_energy, dtype=float)
+    move[0, 9] += 0.5
+    lopsided = dataclasses.replace(inst, move_energy=move)
+    assert not is_mirror_symmetric(lopsided) and mirror_split(lopsided) == ()
+    assert all(r.what != "mirror" for r in periodic_rows(lopsided))
+    assert mirror_split(generate("grid", rows=3, cols=3, horizon=24)) == ()
+
+
+def test_a_row_with_terms_prices_as_its_coefficients():
+    """A row with (action, coefficient) terms: each sortie's coefficient in the master is its
+    actions' coefficients summed, and the pricing's cost on an action is -coefficient x dual."""
+    inst = generate("random", n=3, seed=2, horizon=8, mode="periodic")
+    master = BranchMaster(inst, 1, 4)
+    sorties = periodic_sorties(inst)[:300]
+    master.add(sorties)
+    row = mirror_row(inst, 2)
+    master.set_rows((row,), 1.0)
+    lp = master.h.getLp()
+    starts, index, value = (np.asarray(v) for v in (lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_))
+    line = master.rows  # the first row after the cover and busy rows
+    for f, col in zip(master.flights, master.flight_cols):
+        mine = dict(zip(index[starts[col] : starts[col + 1]], value[starts[col] : starts[col + 1]]))
+        assert mine.get(line, 0.0) == _lhs(row, [f], inst.horizon)
+    cost = master.arc_cost(np.array([2.0]))
+    assert cost is not None
+    for a, c in row.terms:
+        assert cost[a] == -2.0 * c
+
+
+@pytest.mark.parametrize(("subareas", "period"), [(1, 3), (2, 5), (2, 7)])
+def test_where_the_shortest_stay_is_one_slot_the_mirror_row_is_a_root_row(subareas, period):
+    """E = 10, covers 2, moves 3: D = 2, and an odd P needs (P + 1) / 2 stays, so m = 1 and the
+    shortest-stay row fixes the move into j* in slot 1. No split then: the mirror row about slots
+    1..1 joins the root's rows, and over every sortie the least fleet is as without any row."""
+    inst = uniform_instance(subareas, period, 10, cover_energy=2, move_energy=3, charge_slots=1, mode="periodic")
+    assert shortest_stay_slots(inst, rotation_subarea(inst)) == 1 and mirror_split(inst) == ()
+    rows = periodic_rows(inst)
+    assert rows[-1] == mirror_row(inst, 1) and periodic_rows(inst, mirror=False) == rows[:-1]
+    assert _mip_over_every_sortie(inst, rows) == _mip_over_every_sortie(inst, ())

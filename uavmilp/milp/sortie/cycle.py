@@ -145,29 +145,16 @@ def mirror_row(instance: SlottedInstance, s: int) -> BranchRow:
     return BranchRow("mirror", frozenset(), ">=", 0, frozenset((a, c) for a, c in terms.items() if c))
 
 
-def shortest_rows(instance: SlottedInstance, s: int) -> tuple[BranchRow, ...]:
-    """With the stay at j* in slots 1..s a shortest one: every s slots in a row hold at most one
-    move into j* (no stay is shorter), and the cycle at most floor(P / s)."""
-    star = rotation_subarea(instance)
-    assert star is not None
-    p = instance.horizon
-    if s < 2:
-        return ()
-    windows = (moves_into(instance, star, [(t + k) % p for k in range(s)]) for t in range(s, p + 1))
-    rows = tuple(BranchRow("shortest", q, "<=", 1) for q in windows)
-    return (*rows, BranchRow("shortest", moves_into(instance, star, range(p)), "<=", p // s))
-
-
 def mirror_split(instance: SlottedInstance) -> tuple[tuple[tuple[BranchRow, ...], int], ...]:
     """The root's children in periodic mode, where schedules reversed in time are schedules
     (:func:`is_mirror_symmetric`) and the shortest-stay row is kept.
 
-    Child s = 1..m: the first move into j* after slot 0 is in slot s, and the stay in slots 1..s is
-    a shortest stay of j* (:func:`shortest_rows`); both are valid for one rotation of every
-    schedule, as the root's rows are, and both hold for the schedule reversed about that stay, so
-    the child takes :func:`mirror_row` too. Each child comes with its depth, as a chain of two-way
-    splits (s, or later) would give it, so the shares of the tree still sum to 1. None where m < 2
-    (the mirror row is then a root row, :func:`periodic_rows`), or where a row is missing."""
+    Child s = 1..m: no move into j* in slots 1..s-1, and one in slot s. With the shortest-stay row
+    the children split the root's schedules between them, as a chain of two-way branchings would
+    (none in slots 1..s-1, then one in slot s or not). Reversing a schedule about slots 1..s keeps
+    it in its child (:func:`mirrored`), so the child takes :func:`mirror_row` too. Each child comes
+    with the depth that chain gives it, so the shares of the tree still sum to 1. None where m < 2
+    (then the mirror row is a root row, :func:`periodic_rows`), or where a row is missing."""
     star = rotation_subarea(instance)
     m = None if star is None else shortest_stay_slots(instance, star)
     if star is None or m is None or m < 2 or not is_mirror_symmetric(instance):
@@ -177,7 +164,7 @@ def mirror_split(instance: SlottedInstance) -> tuple[tuple[tuple[BranchRow, ...]
         rows = [BranchRow("relief", moves_into(instance, star, range(s, s + 1)), ">=", 1)]
         if s > 1:
             rows.append(BranchRow("relief", moves_into(instance, star, range(1, s)), "<=", 0))
-        out.append(((*rows, *shortest_rows(instance, s), mirror_row(instance, s)), min(s, m - 1)))
+        out.append(((*rows, mirror_row(instance, s)), min(s, m - 1)))
     return tuple(out)
 
 
@@ -214,7 +201,6 @@ __all__ = [
     "periodic_rows",
     "rotation_row",
     "rotation_subarea",
-    "shortest_rows",
     "shortest_stay_row",
     "shortest_stay_slots",
     "stay_slots",
