@@ -41,7 +41,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-__version__ = "0.13.0"
+__version__ = "0.14.0"
 
 from .discretize import discretize
 from .errors import InputError

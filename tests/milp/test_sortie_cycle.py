@@ -22,6 +22,7 @@ from uavmilp.milp.sortie import Sortie
 from uavmilp.milp.sortie.branch import BranchMaster, BranchRow, Search, arcs_of
 from uavmilp.milp.sortie.cycle import (
     cycle_cuts,
+    gap_rows,
     is_mirror_symmetric,
     mirror_row,
     mirror_split,
@@ -62,7 +63,8 @@ def test_cycle_cuts_ask_whole_stays_where_d_does_not_divide_the_period():
     assert rot is not None and rot.arcs == moves_into(inst, 9, range(1)) and rot.rhs == 1
     short = shortest_stay_row(inst)  # 5 stays of at most 5 slots in 24: the shortest lasts <= 4
     assert short is not None and short.arcs == moves_into(inst, 9, range(1, 5)) and short.rhs == 1
-    assert periodic_rows(inst) == (*cuts, rot, short)
+    assert periodic_rows(inst, mirror=False) == (*cuts, rot, short)
+    assert periodic_rows(inst) == (*cuts, rot)  # the time-reversal split takes the shortest stay's place
     assert periodic_rows(inst, shortest_stay=False) == (*cuts, rot)
     assert periodic_rows(inst, rotation=False) == cuts  # the shortest stay needs the rotation row
     assert periodic_rows(inst, cuts=False, rotation=False) == ()
@@ -147,7 +149,7 @@ def test_the_cuts_and_the_rotation_rows_lose_no_fleet_and_raise_the_lp():
     LP rises from 4.905 to 5.344 with the cuts and the rotation row, and to 5.345 with the
     shortest-stay row beside them."""
     inst = generate("random", n=3, seed=2, horizon=8, mode="periodic")
-    rows = periodic_rows(inst)
+    rows = periodic_rows(inst, mirror=False)
     assert len(rows) == 5 and rows[-1] == shortest_stay_row(inst)
     assert _mip_over_every_sortie(inst, ()) == _mip_over_every_sortie(inst, rows) == 6
     warm = solve(inst, "spares").schedule
@@ -340,15 +342,14 @@ def _meets(row: BranchRow, flights: list[Flight], p: int) -> bool:
     return v <= row.rhs if row.sense == "<=" else v >= row.rhs
 
 
-def _at_a_relief(inst, schedule) -> tuple[list[Flight], int]:
-    """The schedule's sorties rotated so that they meet the rotation row and the shortest-stay row
-    (a move into j* in slot 0, the next in one of slots 1..m), and the slot s of that next move."""
+def _at_the_shortest_gap(inst, schedule) -> tuple[list[Flight], int]:
+    """The schedule's sorties rotated so that a move into j* is in slot 0 and the next one as soon
+    after it as anywhere in the cycle, and that gap g (0: two moves into j* in one slot)."""
     p, star = inst.horizon, rotation_subarea(inst)
-    m = shortest_stay_slots(inst, star)
     flights = flights_of(schedule)
-    moves = sorted({t for f in flights for (t, a, b) in arcs_of(f, p) if b == star and a != star})
-    gaps = {r: (moves[(i + 1) % len(moves)] - r) % p or p for i, r in enumerate(moves)}
-    r = next(t for t in moves if gaps[t] <= m)
+    moves = sorted(t for f in flights for (t, a, b) in arcs_of(f, p) if b == star and a != star)
+    gaps = {r: (moves[(i + 1) % len(moves)] - r) % p for i, r in enumerate(moves)}
+    r = min(moves, key=lambda t: gaps[t])
     return _rotated(flights, r, p), gaps[r]
 
 
@@ -372,10 +373,10 @@ def test_a_reversed_move_goes_the_other_way_about_the_stay():
 )
 @pytest.mark.parametrize("method", ["spares", "cle", "cycles-opt"])
 def test_a_verified_schedule_and_its_reversal_fall_in_one_child_and_one_meets_the_mirror_row(inst, method):
-    """The argument of the split, on real schedules: rotated to meet the root's rows, the schedule
-    meets every row of one child but the mirror row; reversed about slots 1..s it is still a
-    schedule with the same fleet and meets them too; the mirror row's sums are each other's
-    negatives, so one of the two meets it."""
+    """The argument of the split, on real schedules: rotated to its shortest gap g between moves into
+    j*, the schedule meets the root's rows and every row of child g but the mirror row; reversed
+    about slots 1..g it is still a schedule with the same fleet and meets them too; the mirror row's
+    sums are each other's negatives, so one of the two meets it."""
     split = mirror_split(inst)
     assert split and sum(2.0**-d for _, d in split) == 1.0  # the children's shares: the whole tree
     r = solve(inst, method)
@@ -383,11 +384,11 @@ def test_a_verified_schedule_and_its_reversal_fall_in_one_child_and_one_meets_th
         pytest.skip(f"{method} gives no schedule here")
     assert verify(inst, r.schedule).ok
     p = inst.horizon
-    flights, s = _at_a_relief(inst, r.schedule)
+    flights, s = _at_the_shortest_gap(inst, r.schedule)
     back = _reversed(flights, s, p)
     reversed_schedule = decode(inst, back)
     assert verify(inst, reversed_schedule).ok and reversed_schedule.fleet == r.schedule.fleet
-    rows, _ = split[s - 1]
+    rows, _ = split[s]
     for sorties in (flights, back):
         assert all(_meets(row, sorties, p) for row in (*periodic_rows(inst), *rows) if row.what != "mirror")
     mirror = [row for row in rows if row.what == "mirror"]
@@ -408,10 +409,10 @@ def test_a_verified_schedule_and_its_reversal_fall_in_one_child_and_one_meets_th
 )
 def test_the_split_loses_no_fleet_over_every_sortie(inst, fleet):
     """Over every sortie, the least fleet of the best child (root rows, the child's rows and its
-    mirror row) is the least fleet without any row: the children split the root's schedules, and
+    mirror row) is the least fleet without any row: every schedule has a rotation in some child, and
     the mirror row keeps one of each schedule and its reversal."""
     split = mirror_split(inst)
-    assert len(split) == shortest_stay_slots(inst, rotation_subarea(inst))
+    assert len(split) == shortest_stay_slots(inst, rotation_subarea(inst)) + 1
     children = [_mip_over_every_sortie(inst, (*periodic_rows(inst), *rows)) for rows, _ in split]
     assert min(children) == _mip_over_every_sortie(inst, ()) == fleet
 
@@ -463,12 +464,32 @@ def test_a_row_with_terms_prices_as_its_coefficients():
 
 
 @pytest.mark.parametrize(("subareas", "period"), [(1, 3), (2, 5), (2, 7)])
-def test_where_the_shortest_stay_is_one_slot_the_mirror_row_is_a_root_row(subareas, period):
-    """E = 10, covers 2, moves 3: D = 2, and an odd P needs (P + 1) / 2 stays, so m = 1 and the
-    shortest-stay row fixes the move into j* in slot 1. No split then: the mirror row about slots
-    1..1 joins the root's rows, and over every sortie the least fleet is as without any row."""
+def test_where_the_shortest_stay_is_one_slot_the_split_has_two_children(subareas, period):
+    """E = 10, covers 2, moves 3: D = 2, and an odd P needs (P + 1) / 2 stays, so m = 1: child 0
+    (two moves into j* in slot 0) and child 1 (one move into j* in every slot at most, one in slot
+    1), both at depth 1. Over every sortie the best child keeps the least fleet."""
     inst = uniform_instance(subareas, period, 10, cover_energy=2, move_energy=3, charge_slots=1, mode="periodic")
-    assert shortest_stay_slots(inst, rotation_subarea(inst)) == 1 and mirror_split(inst) == ()
+    assert shortest_stay_slots(inst, rotation_subarea(inst)) == 1
+    split = mirror_split(inst)
+    assert [d for _, d in split] == [1, 1]
     rows = periodic_rows(inst)
-    assert rows[-1] == mirror_row(inst, 1) and periodic_rows(inst, mirror=False) == rows[:-1]
-    assert _mip_over_every_sortie(inst, rows) == _mip_over_every_sortie(inst, ())
+    assert all(r.what != "stay" for r in rows)
+    best = min(_mip_over_every_sortie(inst, (*rows, *child)) for child, _ in split)
+    assert best == _mip_over_every_sortie(inst, ())
+
+
+def test_the_gap_rows_of_a_child():
+    """grid-3x3-P24 (j* = 9, m = 4): child 3 has no move into j* in slots 1..2 and one in slot 3, at
+    most one in any 3 slots in a row (24 windows) and at most 8 in the cycle; child 1 asks at most
+    one per slot and has no count row; child 0 asks two in slot 0."""
+    inst = generate("grid", rows=3, cols=3, horizon=24, mode="periodic")
+    rows = gap_rows(inst, 3)
+    assert rows[0].arcs == moves_into(inst, 9, range(3, 4)) and (rows[0].sense, rows[0].rhs) == (">=", 1)
+    assert rows[1].arcs == moves_into(inst, 9, range(1, 3)) and (rows[1].sense, rows[1].rhs) == ("<=", 0)
+    windows = rows[2:-1]
+    assert len(windows) == 24 and all((r.sense, r.rhs) == ("<=", 1) for r in windows)
+    assert moves_into(inst, 9, (23, 0, 1)) in {r.arcs for r in windows}
+    assert rows[-1].arcs == moves_into(inst, 9, range(24)) and rows[-1].rhs == 8
+    assert len(gap_rows(inst, 1)) == 1 + 24
+    assert gap_rows(inst, 0) == (BranchRow("gap", moves_into(inst, 9, range(1)), ">=", 2),)
+    assert [d for _, d in mirror_split(inst)] == [1, 2, 3, 4, 4]

@@ -189,7 +189,7 @@ def test_the_dive_keeps_the_roots_rows_but_the_shortest_stay_row(monkeypatch):
     from uavmilp.milp.sortie.cycle import periodic_rows
 
     inst = _periodic_small()
-    rows = periodic_rows(inst)
+    rows = periodic_rows(inst, mirror=False)  # the time-reversal split leaves the row to its children
     assert [r.what for r in rows][-2:] == ["rotation", "stay"]
     search = _search(inst, rows=rows)
     seen: list[tuple] = []

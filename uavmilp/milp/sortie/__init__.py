@@ -200,11 +200,14 @@ class Sortie:
         verified fleet; at most ``node_limit`` nodes (None: no limit); the branching families
         in order (``"depart"``, ``"arrive"``, ``"move"``), in horizon mode (default: single moves
         only) and in periodic mode (default: departures per slot, then single moves).
-    cycle_cuts, fix_rotation, shortest_stay
+    cycle_cuts, fix_rotation, shortest_stay, mirror
         Periodic mode: the search's root keeps the cycle cuts and the rotation rows of
         :mod:`.cycle` (at least ceil(P / D_j) moves into each subarea per cycle; a move into one
         subarea j* in slot 0; with ``fix_rotation``, the next move into j* within the most slots
-        its shortest stay can last, where that is less than D_j*).
+        its shortest stay can last, where that is less than D_j*). With ``mirror`` too, where
+        the move energies are symmetric, the root splits by the shortest gap between moves into
+        j* instead of that last row, and each child keeps one of every schedule and its reversal
+        in time (:func:`.cycle.mirror_split`).
     strong_branching, periodic_strong_branching
         The most fractional flows tried per node, in horizon and in periodic mode; the one whose
         weaker child's restricted master LP is highest is branched on (1: the most fractional
@@ -498,8 +501,10 @@ class _Run:
         self.progress.say(f"branch-and-price from bound {root} to incumbent {best.fleet}")
         form = self.form
         rows = periodic_rows(self.inst, form.cycle_cuts, form.fix_rotation, form.shortest_stay, form.mirror)
-        # The root's children fixing the shortest stay, where time reversal is a symmetry (.cycle).
-        split = mirror_split(self.inst) if form.mirror and any(r.what == "stay" for r in rows) else ()
+        # The root's children by the shortest gap between moves into j*, where time reversal is a
+        # symmetry (.cycle): they take the shortest-stay row's place.
+        wanted = form.mirror and form.fix_rotation and form.shortest_stay
+        split = mirror_split(self.inst) if wanted else ()
         self.searching = Search(
             self.inst,
             pool,

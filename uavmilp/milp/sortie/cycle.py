@@ -24,6 +24,11 @@ duals are arc costs and the pricing stays exact (:mod:`.branch`):
   every rotation.
 
 Each is a :class:`~.branch.BranchRow` at the root of the search, so every node keeps them.
+
+Where the move energies are symmetric, a schedule reversed in time is one too, with the same fleet.
+The root then splits by the shortest gap between moves into j* (:func:`mirror_split`, in place of
+the shortest-stay row), and each child keeps one of every schedule and its reversal with a
+**mirror row** (:func:`mirror_row`; docs/formulation.md, "Time reversal (0.14)").
 """
 
 from __future__ import annotations
@@ -118,7 +123,7 @@ def mirrored(arc: Arc, s: int, period: int) -> Arc:
 
 def is_mirror_symmetric(instance: SlottedInstance) -> bool:
     """Periodic mode with a symmetric move-energy matrix: a schedule reversed in time is one too,
-    with the same fleet (docs/formulation.md, "Time reversal")."""
+    with the same fleet (docs/formulation.md, "Time reversal (0.14)")."""
     move = np.asarray(instance.move_energy, dtype=float)
     return instance.mode == "periodic" and bool(np.array_equal(move, move.T))
 
@@ -132,7 +137,7 @@ def mirror_row(instance: SlottedInstance, s: int) -> BranchRow:
     (:func:`mirror_split`) and negates this sum, so one of the two schedules meets the row: the one
     whose sorties begin and end sooner after the stay than before it. It is an ordering between a
     schedule and its reversal, not a property of either; the weights only decide which of the two
-    is kept (docs/formulation.md, "Time reversal")."""
+    is kept (docs/formulation.md, "Time reversal (0.14)")."""
     p, n = instance.horizon, instance.subareas
     h = p // 2 - 1
     terms: dict[Arc, int] = {}
@@ -145,27 +150,42 @@ def mirror_row(instance: SlottedInstance, s: int) -> BranchRow:
     return BranchRow("mirror", frozenset(), ">=", 0, frozenset((a, c) for a, c in terms.items() if c))
 
 
-def mirror_split(instance: SlottedInstance) -> tuple[tuple[tuple[BranchRow, ...], int], ...]:
-    """The root's children in periodic mode, where schedules reversed in time are schedules
-    (:func:`is_mirror_symmetric`) and the shortest-stay row is kept.
+def gap_rows(instance: SlottedInstance, s: int) -> tuple[BranchRow, ...]:
+    """Child s >= 1 of :func:`mirror_split`: no move into j* in slots 1..s-1 and one in slot s,
+    every s slots in a row (from each slot on) hold at most one move into j*, and the cycle at most
+    floor(P / s). Child 0: two moves into j* or more in slot 0."""
+    star = rotation_subarea(instance)
+    assert star is not None
+    p = instance.horizon
+    if s == 0:
+        return (BranchRow("gap", moves_into(instance, star, range(1)), ">=", 2),)
+    rows = [BranchRow("gap", moves_into(instance, star, range(s, s + 1)), ">=", 1)]
+    if s > 1:
+        rows.append(BranchRow("gap", moves_into(instance, star, range(1, s)), "<=", 0))
+    windows = {moves_into(instance, star, [(t + k) % p for k in range(s)]) for t in range(p)}
+    rows += [BranchRow("gap", q, "<=", 1) for q in sorted(windows, key=lambda q: min(q))]
+    if s > 1:
+        rows.append(BranchRow("gap", moves_into(instance, star, range(p)), "<=", p // s))
+    return tuple(rows)
 
-    Child s = 1..m: no move into j* in slots 1..s-1, and one in slot s. With the shortest-stay row
-    the children split the root's schedules between them, as a chain of two-way branchings would
-    (none in slots 1..s-1, then one in slot s or not). Reversing a schedule about slots 1..s keeps
-    it in its child (:func:`mirrored`), so the child takes :func:`mirror_row` too. Each child comes
-    with the depth that chain gives it, so the shares of the tree still sum to 1. None where m < 2
-    (then the mirror row is a root row, :func:`periodic_rows`), or where a row is missing."""
+
+def mirror_split(instance: SlottedInstance) -> tuple[tuple[tuple[BranchRow, ...], int], ...]:
+    """The root's children in periodic mode where schedules reversed in time are schedules
+    (:func:`is_mirror_symmetric`) and the shortest-stay row would be kept (it is left out of the
+    root's rows then, :func:`periodic_rows`, and these rows take its place).
+
+    Rotate a schedule so that a move into j* is in slot 0 and the next one as soon after it as
+    anywhere in the cycle, g slots later (g = 0 where two moves into j* share a slot). Then g <= m
+    (:func:`shortest_stay_slots`), and the schedule lies in child g (:func:`gap_rows`). Child s is
+    the same set of schedules reversed about slots 1..s (:func:`mirrored`), so it takes
+    :func:`mirror_row` too. The children come with the depths a chain of two-way branchings would
+    give them (1, 2, ..., m, m), so the shares of the tree sum to 1. None where the instance has
+    no shortest-stay row or is not :func:`is_mirror_symmetric`."""
     star = rotation_subarea(instance)
     m = None if star is None else shortest_stay_slots(instance, star)
-    if star is None or m is None or m < 2 or not is_mirror_symmetric(instance):
+    if star is None or m is None or not is_mirror_symmetric(instance):
         return ()
-    out = []
-    for s in range(1, m + 1):
-        rows = [BranchRow("relief", moves_into(instance, star, range(s, s + 1)), ">=", 1)]
-        if s > 1:
-            rows.append(BranchRow("relief", moves_into(instance, star, range(1, s)), "<=", 0))
-        out.append(((*rows, mirror_row(instance, s)), min(s, m - 1)))
-    return tuple(out)
+    return tuple(((*gap_rows(instance, s), mirror_row(instance, s)), min(s + 1, m)) for s in range(m + 1))
 
 
 def periodic_rows(
@@ -176,23 +196,22 @@ def periodic_rows(
     mirror: bool = True,
 ) -> tuple[BranchRow, ...]:
     """The root rows of the periodic search (none in horizon mode); ``shortest_stay`` only with
-    ``rotation``, since both rows pick the same rotation, and ``mirror`` only with both: the mirror
-    row where the shortest stay lasts one slot (elsewhere it comes with :func:`mirror_split`)."""
+    ``rotation``, since both rows pick the same rotation. With ``mirror`` and a
+    :func:`mirror_split`, the shortest-stay row is left to the split's children."""
     if instance.mode != "periodic":
         return ()
     rows = list(cycle_cuts(instance) if cuts else ())
     if not rotation:
         return tuple(rows)
     stay = shortest_stay_row(instance) if shortest_stay else None
-    rows += [row for row in (rotation_row(instance), stay) if row is not None]
-    star = rotation_subarea(instance)
-    if stay is not None and mirror and star is not None and shortest_stay_slots(instance, star) == 1:
-        rows += [mirror_row(instance, 1)] if is_mirror_symmetric(instance) else []
-    return tuple(rows)
+    if stay is not None and mirror and mirror_split(instance):
+        stay = None
+    return (*rows, *(row for row in (rotation_row(instance), stay) if row is not None))
 
 
 __all__ = [
     "cycle_cuts",
+    "gap_rows",
     "is_mirror_symmetric",
     "mirror_row",
     "mirror_split",
