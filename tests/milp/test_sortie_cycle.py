@@ -64,7 +64,9 @@ def test_cycle_cuts_ask_whole_stays_where_d_does_not_divide_the_period():
     short = shortest_stay_row(inst)  # 5 stays of at most 5 slots in 24: the shortest lasts <= 4
     assert short is not None and short.arcs == moves_into(inst, 9, range(1, 5)) and short.rhs == 1
     assert periodic_rows(inst, mirror=False) == (*cuts, rot, short)
-    assert periodic_rows(inst) == (*cuts, rot)  # the time-reversal split takes the shortest stay's place
+    # The time-reversal split takes the shortest-stay row's place; the root keeps two moves into j*
+    # in slots 0..4, which every child's schedules meet.
+    assert periodic_rows(inst) == (*cuts, rot, BranchRow("stay", moves_into(inst, 9, range(5)), ">=", 2))
     assert periodic_rows(inst, shortest_stay=False) == (*cuts, rot)
     assert periodic_rows(inst, rotation=False) == cuts  # the shortest stay needs the rotation row
     assert periodic_rows(inst, cuts=False, rotation=False) == ()
@@ -473,7 +475,7 @@ def test_where_the_shortest_stay_is_one_slot_the_split_has_two_children(subareas
     split = mirror_split(inst)
     assert [d for _, d in split] == [1, 1]
     rows = periodic_rows(inst)
-    assert all(r.what != "stay" for r in rows)
+    assert rows[-1] == BranchRow("stay", moves_into(inst, 1, range(2)), ">=", 2)
     best = min(_mip_over_every_sortie(inst, (*rows, *child)) for child, _ in split)
     assert best == _mip_over_every_sortie(inst, ())
 

@@ -197,7 +197,8 @@ def periodic_rows(
 ) -> tuple[BranchRow, ...]:
     """The root rows of the periodic search (none in horizon mode); ``shortest_stay`` only with
     ``rotation``, since both rows pick the same rotation. With ``mirror`` and a
-    :func:`mirror_split`, the shortest-stay row is left to the split's children."""
+    :func:`mirror_split`, the shortest-stay row is left to the split's children, and the root
+    keeps "two moves into j* in slots 0..m", which every child's schedules meet."""
     if instance.mode != "periodic":
         return ()
     rows = list(cycle_cuts(instance) if cuts else ())
@@ -205,7 +206,11 @@ def periodic_rows(
         return tuple(rows)
     stay = shortest_stay_row(instance) if shortest_stay else None
     if stay is not None and mirror and mirror_split(instance):
-        stay = None
+        # Every child's schedules have two moves into j* in slots 0..m (in slot 0 and in slot g <= m,
+        # or two in slot 0): a row for the root LP that they all meet.
+        star, m = rotation_subarea(instance), shortest_stay_slots(instance, rotation_subarea(instance) or 0)
+        assert star is not None and m is not None
+        stay = BranchRow("stay", moves_into(instance, star, range(m + 1)), ">=", 2)
     return (*rows, *(row for row in (rotation_row(instance), stay) if row is not None))
 
 
