@@ -111,7 +111,9 @@ class BranchRow:
     for every use of the action (the mirror row of :mod:`.cycle`). Each is still a cost on one
     action in the pricing."""
 
-    what: str  # "depart", "arrive", "move"; at the root, "cut", "rotation" or "stay" (.cycle); FIX (<= 0)
+    # "depart", "arrive", "move"; at the root, "cut", "rotation" or "stay", and in the root's split "gap"
+    # and "mirror" (.cycle); FIX (<= 0)
+    what: str
     arcs: frozenset[Arc]
     sense: str  # "<=" or ">="
     rhs: int
