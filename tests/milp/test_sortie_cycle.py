@@ -103,6 +103,18 @@ def test_the_shortest_stay_lasts_at_most_the_period_over_the_fewest_stays():
     assert [shortest_stay_slots(grid36, j) for j in (9, 2, 1, 3)] == [4, 6, 7, None]
 
 
+def _on_four_cycles_with_each_heuristic(test):
+    """Four periodic instances whose j* has a shortest-stay row, times three heuristics."""
+    cycles = [
+        generate("grid", rows=3, cols=3, horizon=24, mode="periodic"),
+        generate("grid", rows=3, cols=3, horizon=36, mode="periodic"),
+        generate("random", n=5, seed=3, horizon=17, mode="periodic"),
+        generate("random", n=3, seed=2, horizon=8, mode="periodic"),
+    ]
+    test = pytest.mark.parametrize("method", ["spares", "cle", "cycles-opt"])(test)
+    return pytest.mark.parametrize("inst", cycles, ids=lambda i: i.name)(test)
+
+
 def _rotations_meeting_the_rows(inst, schedule) -> list[int]:
     """The rotations r of a verified schedule that meet the rotation row and the shortest-stay row:
     a move into j* in slot r, and another in one of slots r+1..r+m (mod P)."""
@@ -112,17 +124,7 @@ def _rotations_meeting_the_rows(inst, schedule) -> list[int]:
     return [r for r in sorted(moves) if any((r + k) % p in moves for k in range(1, m + 1))]
 
 
-@pytest.mark.parametrize(
-    "inst",
-    [
-        generate("grid", rows=3, cols=3, horizon=24, mode="periodic"),
-        generate("grid", rows=3, cols=3, horizon=36, mode="periodic"),
-        generate("random", n=5, seed=3, horizon=17, mode="periodic"),
-        generate("random", n=3, seed=2, horizon=8, mode="periodic"),
-    ],
-    ids=lambda i: i.name,
-)
-@pytest.mark.parametrize("method", ["spares", "cle", "cycles-opt"])
+@_on_four_cycles_with_each_heuristic
 def test_every_verified_schedule_has_a_rotation_that_meets_the_rotation_rows(inst, method):
     """The argument of the shortest-stay row, on real schedules: some move into j* starts a stay of
     at most m slots, so rotating the schedule to it meets both rows."""
@@ -363,17 +365,7 @@ def test_a_reversed_move_goes_the_other_way_about_the_stay():
         assert mirrored(mirrored(arc, 4, 7), 4, 7) == arc
 
 
-@pytest.mark.parametrize(
-    "inst",
-    [
-        generate("grid", rows=3, cols=3, horizon=24, mode="periodic"),
-        generate("grid", rows=3, cols=3, horizon=36, mode="periodic"),
-        generate("random", n=5, seed=3, horizon=17, mode="periodic"),
-        generate("random", n=3, seed=2, horizon=8, mode="periodic"),
-    ],
-    ids=lambda i: i.name,
-)
-@pytest.mark.parametrize("method", ["spares", "cle", "cycles-opt"])
+@_on_four_cycles_with_each_heuristic
 def test_a_verified_schedule_and_its_reversal_fall_in_one_child_and_one_meets_the_mirror_row(inst, method):
     """The argument of the split, on real schedules: rotated to its shortest gap g between moves into
     j*, the schedule meets the root's rows and every row of child g but the mirror row; reversed

@@ -4,11 +4,13 @@ thread sends it, one at a time (docs/formulation.md, "Workers in processes (0.13
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import sys
 import time
 from multiprocessing.connection import Connection
+from typing import Any
 
 from ...progress import Clock, Progress
 from .branch import BranchRow, Search, _Node, _NodeFailed, _NodeOpen
@@ -24,26 +26,13 @@ class _ChildSearch(Search):
         self.children: list[tuple[tuple[BranchRow, ...], int, int, int | None]] = []
         self.bases: dict[int, SavedBasis] = {}
         self.tokens = 0
-        super().__init__(
-            spec.instance,
-            list(spec.pool),
-            spec.incumbent,
-            spec.root_bound,
-            math.inf,
-            Progress(None, Clock()),
-            threads=spec.threads,
-            simplex_strategy=spec.simplex_strategy,
-            columns_per_iteration=spec.columns_per_iteration,
-            per_key=spec.per_key,
-            order=spec.order,
-            strong=spec.strong,
-            trial_iterations=spec.trial_iterations,
-            parent_basis=spec.parent_basis,
-            column_cap=spec.column_cap,
-            column_keep=spec.column_keep,
-            fixing=spec.fixing,
-            split=spec.split,
-        )
+        # Every option of the spec is the search's option of the same name (the remote tests check
+        # that the spec carries them all); the search's own deadline and progress are the child's.
+        first = ("instance", "pool", "incumbent", "root_bound")
+        fields = [f.name for f in dataclasses.fields(spec) if f.name not in first]
+        options: dict[str, Any] = {name: getattr(spec, name) for name in fields}
+        quiet = Progress(None, Clock())
+        super().__init__(spec.instance, list(spec.pool), spec.incumbent, spec.root_bound, math.inf, quiet, **options)
         self.children.clear()  # the root Search.__init__ pushes: the search's process holds it
         self.dive_done = True
 
