@@ -28,6 +28,7 @@ from uavmilp.milp.sortie.cycle import (
     mirror_split,
     mirrored,
     moves_into,
+    periodic_root,
     periodic_rows,
     rotation_row,
     rotation_subarea,
@@ -41,6 +42,14 @@ from uavmilp.progress import Clock, silent
 from uavmilp.schedule import MOVE
 
 from .test_sortie_branch import periodic_sorties  # the brute force over every periodic sortie
+
+# Small cycles whose j* stays do not divide P, with their least fleets, for the brute forces over
+# every sortie (each test adds one cycle of its own).
+_SMALL_CYCLES = [
+    (generate("random", n=2, seed=1, horizon=6, mode="periodic"), 4),  # j* = 1, D = 5, m = 3
+    (generate("random", n=2, seed=2, horizon=9, mode="periodic"), 4),  # j* = 2, D = 6, m = 4
+    (generate("random", n=3, seed=4, horizon=7, mode="periodic"), 6),  # j* = 1, D = 5, m = 3
+]
 
 
 def test_stay_slots_are_the_battery_left_after_the_cheapest_ways_there_and_home():
@@ -71,6 +80,20 @@ def test_cycle_cuts_ask_whole_stays_where_d_does_not_divide_the_period():
     assert periodic_rows(inst, rotation=False) == cuts  # the shortest stay needs the rotation row
     assert periodic_rows(inst, cuts=False, rotation=False) == ()
     assert periodic_rows(generate("grid", rows=3, cols=3, horizon=24)) == ()  # horizon mode: none
+
+
+def test_the_root_splits_exactly_where_its_rows_leave_the_shortest_stay_row_to_the_children():
+    """grid-3x3-P24 has symmetric moves: the split comes with the two-move row, and any option that
+    keeps the shortest-stay row (or drops it) comes without a split."""
+    inst = generate("grid", rows=3, cols=3, horizon=24, mode="periodic")
+    rows, split = periodic_root(inst)
+    assert rows == periodic_rows(inst) and split == mirror_split(inst) and len(split) == 5
+    assert rows[-1] == BranchRow("stay", moves_into(inst, 9, range(5)), ">=", 2)
+    for options in ({"mirror": False}, {"shortest_stay": False}, {"rotation": False}):
+        rows, split = periodic_root(inst, **options)
+        assert rows == periodic_rows(inst, **options) and split == ()
+        assert all(r.rhs < 2 for r in rows if r.what == "stay")
+    assert periodic_root(generate("grid", rows=3, cols=3, horizon=24)) == ((), ())  # horizon mode
 
 
 @pytest.mark.parametrize(
@@ -166,9 +189,7 @@ def test_the_cuts_and_the_rotation_rows_lose_no_fleet_and_raise_the_lp():
 @pytest.mark.parametrize(
     ("inst", "fleet"),
     [
-        (generate("random", n=2, seed=1, horizon=6, mode="periodic"), 4),  # j* = 1, D = 5, m = 3
-        (generate("random", n=2, seed=2, horizon=9, mode="periodic"), 4),  # j* = 2, D = 6, m = 4
-        (generate("random", n=3, seed=4, horizon=7, mode="periodic"), 6),  # j* = 1, D = 5, m = 3
+        *_SMALL_CYCLES,
         (generate("random", n=3, seed=3, horizon=7, mode="periodic"), 6),  # j* = 2, D = 6, m = 3
     ],
     ids=lambda v: getattr(v, "name", str(v)),
@@ -394,9 +415,7 @@ def test_a_verified_schedule_and_its_reversal_fall_in_one_child_and_one_meets_th
 @pytest.mark.parametrize(
     ("inst", "fleet"),
     [
-        (generate("random", n=2, seed=1, horizon=6, mode="periodic"), 4),  # j* = 1, D = 5, m = 3
-        (generate("random", n=2, seed=2, horizon=9, mode="periodic"), 4),  # j* = 2, D = 6, m = 4
-        (generate("random", n=3, seed=4, horizon=7, mode="periodic"), 6),  # j* = 1, D = 5, m = 3
+        *_SMALL_CYCLES,
         (generate("random", n=3, seed=2, horizon=8, mode="periodic"), 6),  # j* = 2, D = 7, m = 4
     ],
     ids=lambda v: getattr(v, "name", str(v)),

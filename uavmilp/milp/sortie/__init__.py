@@ -52,7 +52,7 @@ from ...schedule import Schedule
 from ...verify import verify
 from ..highs import ceil_bound, set_start, solve_mip
 from .branch import FAMILIES, ORDER, PERIODIC_ORDER, PERIODIC_STRONG, STRONG, TRIAL_ITERATIONS, Search, SearchOutcome
-from .cycle import mirror_split, periodic_rows
+from .cycle import periodic_root
 from .decode import decode, decode_periodic
 from .flight import Flight, busy_slots, cover_slots, flight_energy_left, flights_of
 from .master import Master, chain_bound, chain_duals, dual_array, lagrangian_bound, reduced_cost, time_left
@@ -500,11 +500,9 @@ class _Run:
         mode = self.form.mode_options(self.inst)
         self.progress.say(f"branch-and-price from bound {root} to incumbent {best.fleet}")
         form = self.form
-        rows = periodic_rows(self.inst, form.cycle_cuts, form.fix_rotation, form.shortest_stay, form.mirror)
-        # The root's children by the shortest gap between moves into j*, where time reversal is a
-        # symmetry (.cycle): they take the shortest-stay row's place.
-        wanted = form.mirror and form.fix_rotation and form.shortest_stay
-        split = mirror_split(self.inst) if wanted else ()
+        # Periodic mode: the root's rows, and its children by the shortest gap between moves into
+        # j* where time reversal is a symmetry (.cycle); none in horizon mode.
+        rows, split = periodic_root(self.inst, form.cycle_cuts, form.fix_rotation, form.shortest_stay, form.mirror)
         self.searching = Search(
             self.inst,
             pool,

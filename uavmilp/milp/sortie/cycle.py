@@ -181,11 +181,20 @@ def mirror_split(instance: SlottedInstance) -> tuple[tuple[tuple[BranchRow, ...]
     :func:`mirror_row` too. The children come with the depths a chain of two-way branchings would
     give them (1, 2, ..., m, m), so the shares of the tree sum to 1. None where the instance has
     no shortest-stay row or is not :func:`is_mirror_symmetric`."""
+    at = _split_at(instance)
+    if at is None:
+        return ()
+    m = at[1]
+    return tuple(((*gap_rows(instance, s), mirror_row(instance, s)), min(s + 1, m)) for s in range(m + 1))
+
+
+def _split_at(instance: SlottedInstance) -> tuple[int, int] | None:
+    """(j*, m) where the root splits (:func:`mirror_split`), else None."""
     star = rotation_subarea(instance)
     m = None if star is None else shortest_stay_slots(instance, star)
     if star is None or m is None or not is_mirror_symmetric(instance):
-        return ()
-    return tuple(((*gap_rows(instance, s), mirror_row(instance, s)), min(s + 1, m)) for s in range(m + 1))
+        return None
+    return star, m
 
 
 def periodic_rows(
@@ -205,13 +214,27 @@ def periodic_rows(
     if not rotation:
         return tuple(rows)
     stay = shortest_stay_row(instance) if shortest_stay else None
-    if stay is not None and mirror and mirror_split(instance):
+    at = _split_at(instance) if mirror else None
+    if stay is not None and at is not None:
         # Every child's schedules have two moves into j* in slots 0..m (in slot 0 and in slot g <= m,
         # or two in slot 0): a row for the root LP that they all meet.
-        star, m = rotation_subarea(instance), shortest_stay_slots(instance, rotation_subarea(instance) or 0)
-        assert star is not None and m is not None
+        star, m = at
         stay = BranchRow("stay", moves_into(instance, star, range(m + 1)), ">=", 2)
     return (*rows, *(row for row in (rotation_row(instance), stay) if row is not None))
+
+
+def periodic_root(
+    instance: SlottedInstance,
+    cuts: bool = True,
+    rotation: bool = True,
+    shortest_stay: bool = True,
+    mirror: bool = True,
+) -> tuple[tuple[BranchRow, ...], tuple[tuple[tuple[BranchRow, ...], int], ...]]:
+    """The periodic search's root: its rows (:func:`periodic_rows`) and its children
+    (:func:`mirror_split`, or none). The split comes exactly where the rows leave the shortest-stay
+    row to it, so the two are decided here together."""
+    rows = periodic_rows(instance, cuts, rotation, shortest_stay, mirror)
+    return rows, mirror_split(instance) if rotation and shortest_stay and mirror else ()
 
 
 __all__ = [
@@ -222,6 +245,7 @@ __all__ = [
     "mirror_split",
     "mirrored",
     "moves_into",
+    "periodic_root",
     "periodic_rows",
     "rotation_row",
     "rotation_subarea",
